@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.25)
+project(sedpack VERSION 0.1.0 LANGUAGES CXX)
+
+# ---------------------------------------------------------------------------
+# Build settings
+# ---------------------------------------------------------------------------
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(SEDPACK_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(SEDPACK_NATIVE "Optimise for the build machine (-march=native)" OFF)
+option(SEDPACK_BUILD_TESTS "Build the test suite" ON)
+option(SEDPACK_BUILD_BENCH "Build the benchmarks" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+# Results must not depend on how the compiler contracts a*b+c: keep IEEE semantics.
+add_compile_options(-ffp-contract=off -fno-math-errno)
+if(SEDPACK_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(SEDPACK_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# ---------------------------------------------------------------------------
+# Dependencies (Debian packages; scripts/install-deps.sh installs them)
+# ---------------------------------------------------------------------------
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+find_package(CLI11 REQUIRED)
+find_package(PNG REQUIRED)
+
+# ---------------------------------------------------------------------------
+# The engine library: every .cpp under src/sedpack
+# ---------------------------------------------------------------------------
+file(GLOB_RECURSE SEDPACK_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/sedpack/*.cpp)
+add_library(sedpack_core STATIC ${SEDPACK_SOURCES})
+target_include_directories(sedpack_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(sedpack_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX fmt::fmt
+  nlohmann_json::nlohmann_json PkgConfig::TOMLPP PNG::PNG)
+target_compile_definitions(sedpack_core PUBLIC EIGEN_NO_DEBUG)
+
+add_executable(sedpack apps/sedpack_main.cpp)
+target_link_libraries(sedpack PRIVATE sedpack_core CLI11::CLI11)
+set_target_properties(sedpack PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+if(SEDPACK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SEDPACK_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,53 @@
+// Grain state, one array per property (structure of arrays). The engine's hot loops read
+// position, orientation, velocities and write force and torque; shape, mass and the fixed flag
+// are cold data written once at setup.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "sedpack/geometry/spheroid.hpp"
+
+namespace sedpack {
+
+struct Grains {
+  // --- hot: integrated every step ---
+  std::vector<Vec3> x;      ///< centre [m]; x and y wrapped into the periodic box
+  std::vector<Quat> q;      ///< orientation, unit quaternion body -> lab
+  std::vector<Vec3> v;      ///< velocity [m/s]
+  std::vector<Vec3> w;      ///< angular velocity, lab frame [rad/s]
+  std::vector<Vec3> force;  ///< net force of the current step [N]
+  std::vector<Vec3> torque; ///< net torque about the centre, lab frame [N m]
+  // --- cold: set at setup ---
+  std::vector<Spheroid> shape;
+  std::vector<double> mass;         ///< [kg]
+  std::vector<Vec3> inertia;        ///< body-frame principal moments [kg m^2]
+  std::vector<std::uint8_t> fixed;  ///< 1 = held in place (base layer)
+  std::vector<std::int64_t> id;     ///< stable identifier written to outputs
+
+  [[nodiscard]] std::size_t size() const { return x.size(); }
+
+  /// Appends one grain at rest; mass and inertia from the shape and density.
+  void add(std::int64_t gid, const Spheroid& s, double density, const Vec3& pos, const Quat& ori,
+           bool is_fixed) {
+    const double m = density * s.volume();
+    id.push_back(gid);
+    x.push_back(pos);
+    q.push_back(ori.normalized());
+    v.push_back(Vec3::Zero());
+    w.push_back(Vec3::Zero());
+    force.push_back(Vec3::Zero());
+    torque.push_back(Vec3::Zero());
+    shape.push_back(s);
+    mass.push_back(m);
+    inertia.push_back(s.body_inertia(m));
+    fixed.push_back(is_fixed ? 1 : 0);
+  }
+  void reserve(std::size_t n) {
+    x.reserve(n); q.reserve(n); v.reserve(n); w.reserve(n); force.reserve(n); torque.reserve(n);
+    shape.reserve(n); mass.reserve(n); inertia.reserve(n); fixed.reserve(n); id.reserve(n);
+  }
+};
+
+}  // namespace sedpack

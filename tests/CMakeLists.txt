@@ -1,0 +1,34 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One test binary per folder; every .cpp in the folder belongs to it.
+#   unit        fast, exact or brute-force checks              (default run)
+#   physics     short simulations against analytic results     (default run)
+#   regression  whole-program checks (CLI, outputs, resume)    (default run)
+#   long        longer physics runs: `ctest -L long`           (NOT in the default run)
+function(sedpack_test_folder folder label)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  if(NOT srcs)
+    return()
+  endif()
+  add_executable(test_${folder} ${srcs})
+  target_link_libraries(test_${folder} PRIVATE sedpack_core GTest::gtest GTest::gtest_main)
+  target_compile_definitions(test_${folder} PRIVATE
+    SEDPACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    SEDPACK_BINARY="$<TARGET_FILE:sedpack>")
+  add_dependencies(test_${folder} sedpack)
+  # Tests whose name starts with Long are labelled `long` and left out of the default run.
+  gtest_discover_tests(test_${folder}
+    TEST_FILTER "-*Long*"
+    PROPERTIES LABELS ${label}
+    DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(test_${folder}
+    TEST_FILTER "*Long*"
+    TEST_PREFIX "long."
+    PROPERTIES LABELS long
+    DISCOVERY_TIMEOUT 60)
+endfunction()
+
+sedpack_test_folder(unit unit)
+sedpack_test_folder(physics physics)
+sedpack_test_folder(regression regression)
