@@ -1,0 +1,521 @@
+#include "sedpack/analysis/packing.hpp"
+
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "sedpack/contact/capsule.hpp"
+#include "sedpack/contact/floor.hpp"
+#include "sedpack/contact/oriented.hpp"
+#include "sedpack/contact/perram_wertheim.hpp"
+#include "sedpack/io/atomic_file.hpp"
+
+namespace sedpack {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+/// A grain is a sphere (no long axis) when a and b agree to 1e-9 relative: the long axis of a
+/// sphere is an arbitrary body direction, so it takes no part in orientational averages.
+bool is_sphere(const Spheroid& s) {
+  return std::fabs(s.b - s.a) <= 1e-9 * std::fabs(s.b);
+}
+
+/// Largest profile that is accepted; beyond it the grains' z range is surely corrupt.
+constexpr std::int64_t kMaxProfileBins = 10'000'000;
+
+double median(std::vector<double> v) {
+  const std::size_t m = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m), v.end());
+  const double hi = v[m];
+  if (v.size() % 2 == 1) {
+    return hi;
+  }
+  return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m)));
+}
+
+/// Accumulators of Z and orientation over a set of grains.
+struct Tally {
+  std::int64_t n = 0;         // grains
+  std::int64_t contacts = 0;  // sum of their contact counts
+  std::int64_t n_axis = 0;    // non-spherical grains among them
+  double cos2 = 0.0;          // sum of cos^2 theta
+  double p2 = 0.0;            // sum of P2(cos theta)
+  Mat3 uu = Mat3::Zero();     // sum of u u^T
+};
+
+}  // namespace
+
+double base_layer_top(const Grains& g, double floor_z) {
+  bool any = false;
+  double top = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    if (g.fixed[i] != 0) {
+      any = true;
+      top = std::max(top, g.x[i].z() + g.shape[i].half_height(long_axis(g.q[i]).normalized()));
+    }
+  }
+  return any ? top : floor_z;
+}
+
+AnalysisResult analyze_packing(const Grains& g, const ContactList& contacts, const PeriodicXY& box,
+                               const AnalysisParams& p) {
+  if (!(box.lx > 0.0) || !(box.ly > 0.0)) {
+    throw std::invalid_argument(
+        fmt::format("analysis: box sides must be > 0 (got lx = {}, ly = {})", box.lx, box.ly));
+  }
+  if (!(p.profile_bin > 0.0) || !std::isfinite(p.profile_bin)) {
+    throw std::invalid_argument(
+        fmt::format("analysis.profile_bin must be > 0 (got {})", p.profile_bin));
+  }
+  if (p.slab) {
+    if (!((*p.slab)[0] < (*p.slab)[1]) || !std::isfinite((*p.slab)[0]) ||
+        !std::isfinite((*p.slab)[1])) {
+      throw std::invalid_argument(
+          fmt::format("analysis.slab must be [z_lo, z_hi] with z_lo < z_hi "
+                      "(got [{}, {}])",
+                      (*p.slab)[0], (*p.slab)[1]));
+    }
+  } else if (!(p.slab_thickness > 0.0) || !std::isfinite(p.slab_thickness)) {
+    throw std::invalid_argument(
+        fmt::format("analysis.slab_thickness must be > 0 (got {})", p.slab_thickness));
+  }
+
+  const std::size_t n = g.size();
+  const auto ni = static_cast<std::int64_t>(n);
+  AnalysisResult r;
+
+  // --- per-grain geometry and contact counts -------------------------------------------------
+  std::vector<Vec3> u(n);
+  std::vector<double> H(n);
+  bool all_spheres = n > 0;
+  std::int64_t n_mobile = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    u[i] = long_axis(g.q[i]).normalized();
+    H[i] = g.shape[i].half_height(u[i]);
+    all_spheres = all_spheres && is_sphere(g.shape[i]);
+    n_mobile += g.fixed[i] == 0 ? 1 : 0;
+  }
+  r.n_particles = n_mobile;
+
+  // Each force-bearing contact (overlap > 0) counts once for each grain it touches; the floor
+  // (j = -1) is not a grain, so a floor contact counts once, for i.
+  std::vector<std::int64_t> ncontacts(n, 0);
+  for (const ContactRecord& c : contacts) {
+    if (c.i < 0 || c.i >= ni || c.j < -1 || c.j >= ni || c.i == c.j) {
+      throw std::invalid_argument(fmt::format(
+          "analysis: contact ({}, {}) names a grain outside 0..{} (or a grain with itself)", c.i,
+          c.j, ni - 1));
+    }
+    if (!(c.overlap > 0.0)) {
+      continue;
+    }
+    ++ncontacts[static_cast<std::size_t>(c.i)];
+    if (c.j >= 0) {
+      ++ncontacts[static_cast<std::size_t>(c.j)];
+    }
+  }
+
+  // --- solid-fraction profile ----------------------------------------------------------------
+  // Bins lie on the grid z = k * profile_bin (k integer) from below the lowest grain bottom to
+  // above the highest grain top, so the profile of a state does not depend on how it was cut.
+  const double bin = p.profile_bin;
+  const double area = box.lx * box.ly;
+  double z0 = 0.0;
+  std::int64_t nb = 0;
+  if (n > 0) {
+    double zmin = std::numeric_limits<double>::infinity();
+    double zmax = -zmin;
+    for (std::size_t i = 0; i < n; ++i) {
+      zmin = std::min(zmin, g.x[i].z() - H[i]);
+      zmax = std::max(zmax, g.x[i].z() + H[i]);
+    }
+    if (!std::isfinite(zmin) || !std::isfinite(zmax)) {
+      throw std::invalid_argument("analysis: a grain has a non-finite height");
+    }
+    z0 = std::floor(zmin / bin) * bin;
+    const double span = (zmax - z0) / bin;
+    if (!(span < static_cast<double>(kMaxProfileBins))) {
+      throw std::invalid_argument(
+          fmt::format("analysis: grains span z in [{}, {}] m, which needs more than {} bins of "
+                      "analysis.profile_bin = {} m",
+                      zmin, zmax, kMaxProfileBins, bin));
+    }
+    nb = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(span)));
+  }
+  const auto edge = [&](std::int64_t k) { return z0 + static_cast<double>(k) * bin; };
+  const auto bin_of = [&](double z) {
+    return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((z - z0) / bin)), 0,
+                                    nb - 1);
+  };
+  std::vector<double> bin_volume(static_cast<std::size_t>(nb), 0.0);
+  std::vector<Tally> bin_tally(static_cast<std::size_t>(nb));
+  for (std::size_t i = 0; i < n; ++i) {
+    const double cz = g.x[i].z();
+    const std::int64_t k0 = bin_of(cz - H[i]), k1 = bin_of(cz + H[i]);
+    for (std::int64_t k = k0; k <= k1; ++k) {
+      bin_volume[static_cast<std::size_t>(k)] +=
+          g.shape[i].slab_volume(u[i], cz, edge(k), edge(k + 1));
+    }
+  }
+  const auto add_to = [&](Tally& t, std::size_t i) {
+    ++t.n;
+    t.contacts += ncontacts[i];
+    if (!is_sphere(g.shape[i])) {
+      const double c = u[i].z();
+      ++t.n_axis;
+      t.cos2 += c * c;
+      t.p2 += 1.5 * c * c - 0.5;
+      t.uu += u[i] * u[i].transpose();
+    }
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    if (g.fixed[i] == 0) {
+      add_to(bin_tally[static_cast<std::size_t>(bin_of(g.x[i].z()))], i);
+    }
+  }
+  r.profile.resize(static_cast<std::size_t>(nb));
+  for (std::int64_t k = 0; k < nb; ++k) {
+    const auto ks = static_cast<std::size_t>(k);
+    const Tally& t = bin_tally[ks];
+    ProfileBin& b = r.profile[ks];
+    b.z_lo = edge(k);
+    b.z_hi = edge(k + 1);
+    b.phi = bin_volume[ks] / (area * bin);
+    b.n_centres = t.n;
+    b.contact_number = t.n > 0 ? static_cast<double>(t.contacts) / static_cast<double>(t.n) : kNaN;
+    b.chi = t.n_axis > 0 ? 1.0 - 3.0 * t.cos2 / static_cast<double>(t.n_axis) : kNaN;
+  }
+
+  // --- bed extent ----------------------------------------------------------------------------
+  r.bed_bottom = base_layer_top(g);
+  r.bed_top = kNaN;
+  if (n_mobile > 0) {
+    double ztop = -std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (g.fixed[i] == 0) {
+        ztop = std::max(ztop, g.x[i].z() + H[i]);
+      }
+    }
+    const double len = ztop - r.bed_bottom;
+    if (!(len > 0.0)) {
+      r.bed_top = ztop;  // degenerate: every mobile grain lies within the base layer
+    } else {
+      // Bulk value: median of the profile over the middle half of the occupied region
+      // [bed_bottom, ztop]; robust against the layering next to the base and the loose top.
+      std::vector<double> mid;
+      const double band_lo = r.bed_bottom + 0.25 * len, band_hi = r.bed_bottom + 0.75 * len;
+      for (std::int64_t k = 0; k < nb; ++k) {
+        const double c = edge(k) + 0.5 * bin;
+        if (c >= band_lo && c <= band_hi) {
+          mid.push_back(r.profile[static_cast<std::size_t>(k)].phi);
+        }
+      }
+      if (mid.empty()) {
+        mid.push_back(r.profile[static_cast<std::size_t>(bin_of(r.bed_bottom + 0.5 * len))].phi);
+      }
+      const double half = 0.5 * median(std::move(mid));
+      // Scan down from the top for the first bin at or above half the bulk value; the top is
+      // where the line between that bin's centre and the next one up crosses the threshold.
+      const std::int64_t k_bottom = bin_of(r.bed_bottom);
+      r.bed_top = ztop;
+      for (std::int64_t k = nb - 1; k >= k_bottom; --k) {
+        const double phk = r.profile[static_cast<std::size_t>(k)].phi;
+        if (phk > 0.0 && phk >= half) {
+          const double ck = edge(k) + 0.5 * bin;
+          if (k + 1 < nb) {
+            const double phn = r.profile[static_cast<std::size_t>(k + 1)].phi;
+            r.bed_top = ck + bin * (phk - half) / (phk - phn);  // phn < half <= phk
+          } else {
+            r.bed_top = ck + 0.5 * bin;
+          }
+          break;
+        }
+      }
+      r.bed_top = std::max(r.bed_top, r.bed_bottom);
+    }
+  }
+
+  // --- slab ----------------------------------------------------------------------------------
+  if (p.slab) {
+    r.slab = *p.slab;
+  } else {
+    const double midz = 0.5 * (r.bed_bottom + r.bed_top);  // NaN when there is no bed
+    r.slab = {midz - 0.5 * p.slab_thickness, midz + 0.5 * p.slab_thickness};
+  }
+  const double lo = r.slab[0], hi = r.slab[1];
+
+  // Phi: exact volume of every grain (fixed ones too) between the slab planes.
+  r.packing_fraction = kNaN;
+  if (std::isfinite(lo) && std::isfinite(hi)) {
+    double vol = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      vol += g.shape[i].slab_volume(u[i], g.x[i].z(), lo, hi);
+    }
+    r.packing_fraction = vol / (area * (hi - lo));
+  }
+
+  // Z and orientation over the mobile grains with centres in [lo, hi).
+  Tally slab;
+  std::int64_t n_solid = 0, solid_contacts = 0, max_count = 0;
+  r.cos_theta.edges.resize(21);
+  for (int k = 0; k <= 20; ++k) {
+    r.cos_theta.edges[static_cast<std::size_t>(k)] = static_cast<double>(k) / 20.0;
+  }
+  r.cos_theta.counts.assign(20, 0);
+  std::vector<std::int64_t> count_hist;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double z = g.x[i].z();
+    if (g.fixed[i] != 0 || !(z >= lo && z < hi)) {
+      continue;
+    }
+    add_to(slab, i);
+    const std::int64_t c = ncontacts[i];
+    if (c >= p.rattler_contacts) {
+      ++n_solid;
+      solid_contacts += c;
+    }
+    max_count = std::max(max_count, c);
+    if (static_cast<std::size_t>(c) >= count_hist.size()) {
+      count_hist.resize(static_cast<std::size_t>(c) + 1, 0);
+    }
+    ++count_hist[static_cast<std::size_t>(c)];
+    if (!is_sphere(g.shape[i])) {
+      const double ac = std::fabs(u[i].z());
+      const int kb = std::min(19, static_cast<int>(ac * 20.0));
+      ++r.cos_theta.counts[static_cast<std::size_t>(kb)];
+    }
+  }
+  r.n_in_slab = slab.n;
+  r.contact_number =
+      slab.n > 0 ? static_cast<double>(slab.contacts) / static_cast<double>(slab.n) : kNaN;
+  r.contact_number_no_rattlers =
+      n_solid > 0 ? static_cast<double>(solid_contacts) / static_cast<double>(n_solid) : kNaN;
+  count_hist.resize(static_cast<std::size_t>(max_count) + 1, 0);
+  r.contact_count.counts = count_hist;
+  r.contact_count.edges.resize(count_hist.size() + 1);
+  for (std::size_t k = 0; k < r.contact_count.edges.size(); ++k) {
+    r.contact_count.edges[k] = static_cast<double>(k);
+  }
+
+  if (!all_spheres) {
+    if (slab.n_axis > 0) {
+      const double na = static_cast<double>(slab.n_axis);
+      r.chi = 1.0 - 3.0 * slab.cos2 / na;
+      r.qzz = slab.p2 / na;
+      const Mat3 Q = 1.5 * slab.uu / na - 0.5 * Mat3::Identity();
+      const Eigen::SelfAdjointEigenSolver<Mat3> es(Q);
+      r.s2 = es.eigenvalues()(2);  // ascending order
+      Vec3 d = es.eigenvectors().col(2).normalized();
+      // The director is an axis: fix its sign so that d_z >= 0 (then d_x, then d_y, on ties).
+      const double key = d.z() != 0.0 ? d.z() : (d.x() != 0.0 ? d.x() : d.y());
+      if (key < 0.0) {
+        d = -d;
+      }
+      r.director = d;
+    } else {
+      r.chi = r.qzz = r.s2 = kNaN;
+      r.director = Vec3::Constant(kNaN);
+    }
+  }
+  return r;
+}
+
+ContactList find_contacts(const Grains& g, const PeriodicXY& box, double normal_stiffness,
+                          double floor_z) {
+  if (!(box.lx > 0.0) || !(box.ly > 0.0)) {
+    throw std::invalid_argument(
+        fmt::format("find_contacts: box sides must be > 0 (got lx = {}, ly = {})", box.lx, box.ly));
+  }
+  const std::size_t n = g.size();
+  ContactList out;
+  if (n == 0) {
+    return out;
+  }
+  std::vector<OrientedSpheroid> os(n);
+  double rb = 0.0, zmin = std::numeric_limits<double>::infinity(), zmax = -zmin;
+  for (std::size_t i = 0; i < n; ++i) {
+    os[i] = OrientedSpheroid(g.shape[i], box.wrap(g.x[i]), long_axis(g.q[i]).normalized());
+    rb = std::max(rb, g.shape[i].bounding_radius());
+    zmin = std::min(zmin, os[i].c.z());
+    zmax = std::max(zmax, os[i].c.z());
+  }
+  if (!std::isfinite(zmin) || !std::isfinite(zmax) || !(rb > 0.0)) {
+    throw std::invalid_argument("find_contacts: a grain has a non-finite position or bad shape");
+  }
+
+  // Cell list: two grains touch only if their centres are closer than b_i + b_j <= 2 rb, so cells
+  // at least 2 rb wide in every direction need only the 27 neighbouring cells. The cell counts
+  // are capped (bigger cells stay correct, only slower) so sparse or tall states stay O(N) in
+  // memory.
+  const double cs = 2.0 * rb;
+  const auto cap =
+      static_cast<std::int64_t>(std::ceil(std::sqrt(4.0 * static_cast<double>(n)))) + 8;
+  const std::int64_t nx =
+      std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(box.lx / cs)), 1, cap);
+  const std::int64_t ny =
+      std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(box.ly / cs)), 1, cap);
+  const double max_cells = 4.0 * static_cast<double>(n) + 64.0;
+  const double csz =
+      std::max(cs, (zmax - zmin) / std::max(1.0, max_cells / static_cast<double>(nx * ny)));
+  const auto nz = static_cast<std::int64_t>(std::floor((zmax - zmin) / csz)) + 1;
+  const double wx = box.lx / static_cast<double>(nx), wy = box.ly / static_cast<double>(ny);
+  const auto cell_coords = [&](const Vec3& c) {
+    const auto ix = std::min<std::int64_t>(static_cast<std::int64_t>(c.x() / wx), nx - 1);
+    const auto iy = std::min<std::int64_t>(static_cast<std::int64_t>(c.y() / wy), ny - 1);
+    const auto iz = std::min<std::int64_t>(static_cast<std::int64_t>((c.z() - zmin) / csz), nz - 1);
+    return std::array<std::int64_t, 3>{ix, iy, iz};
+  };
+  const auto cell_id = [&](std::int64_t ix, std::int64_t iy, std::int64_t iz) {
+    return static_cast<std::size_t>((iz * ny + iy) * nx + ix);
+  };
+  const auto ncell = static_cast<std::size_t>(nx * ny * nz);
+  std::vector<std::size_t> start(ncell + 1, 0), items(n), cell_of(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto [ix, iy, iz] = cell_coords(os[i].c);
+    cell_of[i] = cell_id(ix, iy, iz);
+    ++start[cell_of[i] + 1];
+  }
+  for (std::size_t c = 0; c < ncell; ++c) {
+    start[c + 1] += start[c];
+  }
+  {
+    std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) {
+      items[fill[cell_of[i]]++] = i;  // ascending i within each cell
+    }
+  }
+
+  const int nthreads = omp_get_max_threads();
+  std::vector<ContactList> found(static_cast<std::size_t>(nthreads));
+#pragma omp parallel num_threads(nthreads)
+  {
+    ContactList& mine = found[static_cast<std::size_t>(omp_get_thread_num())];
+    std::array<std::size_t, 27> nbr{};
+#pragma omp for schedule(dynamic, 256)
+    for (std::int64_t ii = 0; ii < static_cast<std::int64_t>(n); ++ii) {
+      const auto i = static_cast<std::size_t>(ii);
+      const OrientedSpheroid& A = os[i];
+      const Spheroid& sa = g.shape[i];
+      const bool fixed_i = g.fixed[i] != 0;
+      if (!fixed_i) {
+        const FloorContact fc = floor_contact(A, floor_z);
+        if (fc.touching) {
+          ContactRecord rec;
+          rec.i = ii;
+          rec.j = -1;
+          rec.point = box.wrap(fc.point);
+          rec.normal = -Vec3::UnitZ();
+          rec.overlap = fc.overlap;
+          rec.fn = normal_stiffness * fc.overlap;
+          rec.ft = kNaN;
+          mine.push_back(rec);
+        }
+      }
+      // The distinct neighbour cells (with fewer than 3 cells along x or y the periodic
+      // offsets -1, 0, 1 repeat cells, which must be visited once).
+      const auto [ix, iy, iz] = cell_coords(A.c);
+      std::size_t nn = 0;
+      for (std::int64_t dz = -1; dz <= 1; ++dz) {
+        const std::int64_t jz = iz + dz;
+        if (jz < 0 || jz >= nz) continue;
+        for (std::int64_t dy = -1; dy <= 1; ++dy) {
+          const std::int64_t jy = (iy + dy + ny) % ny;
+          for (std::int64_t dx = -1; dx <= 1; ++dx) {
+            const std::int64_t jx = (ix + dx + nx) % nx;
+            const std::size_t c = cell_id(jx, jy, jz);
+            if (std::find(nbr.begin(), nbr.begin() + static_cast<std::ptrdiff_t>(nn), c) ==
+                nbr.begin() + static_cast<std::ptrdiff_t>(nn)) {
+              nbr[nn++] = c;
+            }
+          }
+        }
+      }
+      for (std::size_t m = 0; m < nn; ++m) {
+        for (std::size_t s = start[nbr[m]]; s < start[nbr[m] + 1]; ++s) {
+          const std::size_t j = items[s];
+          if (j <= i || (fixed_i && g.fixed[j] != 0)) continue;
+          const Spheroid& sb = g.shape[j];
+          OrientedSpheroid B = os[j];
+          B.c = A.c + box.minimum_image(os[j].c - A.c);
+          const double reach = sa.b + sb.b;
+          if ((B.c - A.c).squaredNorm() >= reach * reach) continue;
+          if (!capsules_overlap(A.c, A.u, sa.capsule_half_length(), sa.capsule_radius(), B.c, B.u,
+                                sb.capsule_half_length(), sb.capsule_radius())) {
+            continue;
+          }
+          const PWContact pc = perram_wertheim(A, B);
+          if (!pc.touching || !(pc.overlap > 0.0)) continue;
+          ContactRecord rec;
+          rec.i = ii;
+          rec.j = static_cast<std::int64_t>(j);
+          rec.point = box.wrap(pc.point);
+          rec.normal = pc.normal;
+          rec.overlap = pc.overlap;
+          rec.fn = normal_stiffness * pc.overlap;
+          rec.ft = kNaN;
+          mine.push_back(rec);
+        }
+      }
+    }
+  }
+  std::size_t total = 0;
+  for (const auto& f : found) total += f.size();
+  out.reserve(total);
+  for (const auto& f : found) out.insert(out.end(), f.begin(), f.end());
+  std::sort(out.begin(), out.end(), [](const ContactRecord& x, const ContactRecord& y) {
+    return x.i != y.i ? x.i < y.i : x.j < y.j;
+  });
+  return out;
+}
+
+nlohmann::json analysis_to_json(const AnalysisResult& r) {
+  using nlohmann::json;
+  const auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  const auto opt = [&](const std::optional<double>& v) { return v ? num(*v) : json(nullptr); };
+  const auto hist = [&](const Histogram& h) {
+    json e = json::array(), c = json::array();
+    for (double x : h.edges) e.push_back(num(x));
+    for (std::int64_t k : h.counts) c.push_back(k);
+    return json{{"edges", e}, {"counts", c}};
+  };
+  json j;
+  j["packing_fraction"] = num(r.packing_fraction);
+  j["contact_number"] = num(r.contact_number);
+  j["contact_number_no_rattlers"] = num(r.contact_number_no_rattlers);
+  j["chi"] = opt(r.chi);
+  j["s2"] = opt(r.s2);
+  j["qzz"] = opt(r.qzz);
+  j["bed_bottom"] = num(r.bed_bottom);
+  j["bed_top"] = num(r.bed_top);
+  j["slab"] = json::array({num(r.slab[0]), num(r.slab[1])});
+  j["n_particles"] = r.n_particles;
+  j["n_in_slab"] = r.n_in_slab;
+  if (r.director && r.director->allFinite()) {
+    j["director"] = json::array({r.director->x(), r.director->y(), r.director->z()});
+  } else {
+    j["director"] = nullptr;
+  }
+  j["histograms"] = {{"cos_theta", hist(r.cos_theta)}, {"contact_count", hist(r.contact_count)}};
+  return j;
+}
+
+void write_profile_csv(const AnalysisResult& r, const std::filesystem::path& path) {
+  write_file_atomically(path, [&](std::ostream& os) {
+    os << "z_lo,z_hi,phi,n_centres,contact_number,chi\n";
+    for (const ProfileBin& b : r.profile) {
+      // fmt's "{}" is the shortest text that reads back to the same double; NaN is "nan".
+      os << fmt::format("{},{},{},{},{},{}\n", b.z_lo, b.z_hi, b.phi, b.n_centres, b.contact_number,
+                        b.chi);
+    }
+  });
+}
+
+}  // namespace sedpack
