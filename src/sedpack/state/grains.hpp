@@ -16,7 +16,8 @@ struct Grains {
   std::vector<Vec3> x;      ///< centre [m]; x and y wrapped into the periodic box
   std::vector<Quat> q;      ///< orientation, unit quaternion body -> lab
   std::vector<Vec3> v;      ///< velocity [m/s]
-  std::vector<Vec3> w;      ///< angular velocity, lab frame [rad/s]
+  std::vector<Vec3> w;      ///< angular velocity, lab frame [rad/s] (derived from angmom)
+  std::vector<Vec3> angmom; ///< angular momentum in the body frame [kg m^2/s]: the integrated state
   std::vector<Vec3> force;  ///< net force of the current step [N]
   std::vector<Vec3> torque; ///< net torque about the centre, lab frame [N m]
   // --- cold: set at setup ---
@@ -37,6 +38,7 @@ struct Grains {
     q.push_back(ori.normalized());
     v.push_back(Vec3::Zero());
     w.push_back(Vec3::Zero());
+    angmom.push_back(Vec3::Zero());
     force.push_back(Vec3::Zero());
     torque.push_back(Vec3::Zero());
     shape.push_back(s);
@@ -44,8 +46,15 @@ struct Grains {
     inertia.push_back(s.body_inertia(m));
     fixed.push_back(is_fixed ? 1 : 0);
   }
+  /// Sets the body-frame angular momentum from the lab angular velocity w (after w was set from a
+  /// file, for example): L_body = I * (R^T w).
+  void sync_angmom_from_w() {
+    for (std::size_t k = 0; k < size(); ++k) {
+      angmom[k] = inertia[k].cwiseProduct(q[k].conjugate() * w[k]);
+    }
+  }
   void reserve(std::size_t n) {
-    x.reserve(n); q.reserve(n); v.reserve(n); w.reserve(n); force.reserve(n); torque.reserve(n);
+    x.reserve(n); q.reserve(n); v.reserve(n); w.reserve(n); angmom.reserve(n); force.reserve(n); torque.reserve(n);
     shape.reserve(n); mass.reserve(n); inertia.reserve(n); fixed.reserve(n); id.reserve(n);
   }
 };

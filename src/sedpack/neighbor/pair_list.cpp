@@ -1,0 +1,182 @@
+#include "sedpack/neighbor/pair_list.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace sedpack {
+
+namespace {
+
+using PairVec = std::vector<std::pair<std::int32_t, std::int32_t>>;
+
+/// Offsets {-1, 0, 1} along one axis with n cells, without repeats when n < 3 (periodic).
+int unique_offsets(int n, int out[3]) {
+  if (n == 1) {
+    out[0] = 0;
+    return 1;
+  }
+  if (n == 2) {
+    out[0] = 0;
+    out[1] = 1;
+    return 2;
+  }
+  out[0] = -1;
+  out[1] = 0;
+  out[2] = 1;
+  return 3;
+}
+
+}  // namespace
+
+PairVec cell_list_pairs(const Grains& g, const PeriodicXY& box, std::span<const double> radius,
+                        double skin) {
+  const auto n = static_cast<std::int32_t>(g.size());
+  PairVec out;
+  if (n < 2) {
+    return out;
+  }
+  double rmax = 0.0, zmin = g.x[0].z(), zmax = g.x[0].z();
+  for (std::int32_t k = 0; k < n; ++k) {
+    rmax = std::max(rmax, radius[k]);
+    zmin = std::min(zmin, g.x[k].z());
+    zmax = std::max(zmax, g.x[k].z());
+  }
+  const double reach = 2.0 * rmax + skin;
+  const int nx = std::max(1, static_cast<int>(std::floor(box.lx / reach)));
+  const int ny = std::max(1, static_cast<int>(std::floor(box.ly / reach)));
+  const int nz = std::max(1, static_cast<int>(std::floor((zmax - zmin) / reach)) + 1);
+  const double cx = box.lx / nx, cy = box.ly / ny;
+  const auto cell_of = [&](const Vec3& p, int& ix, int& iy, int& iz) {
+    const Vec3 w = box.wrap(p);
+    ix = std::min(nx - 1, static_cast<int>(w.x() / cx));
+    iy = std::min(ny - 1, static_cast<int>(w.y() / cy));
+    iz = std::min(nz - 1, static_cast<int>((p.z() - zmin) / reach));
+  };
+  const std::size_t ncell = static_cast<std::size_t>(nx) * ny * nz;
+  std::vector<std::int32_t> cell(n), start(ncell + 1, 0), items(n);
+  for (std::int32_t k = 0; k < n; ++k) {
+    int ix, iy, iz;
+    cell_of(g.x[k], ix, iy, iz);
+    cell[k] = (iz * ny + iy) * nx + ix;
+    ++start[cell[k] + 1];
+  }
+  for (std::size_t c = 0; c < ncell; ++c) start[c + 1] += start[c];
+  {
+    std::vector<std::int32_t> fill(start.begin(), start.end() - 1);
+    for (std::int32_t k = 0; k < n; ++k) items[fill[cell[k]]++] = k;  // ascending within a cell
+  }
+  int ox[3], oy[3];
+  const int nox = unique_offsets(nx, ox), noy = unique_offsets(ny, oy);
+
+  const int nthreads = omp_get_max_threads();
+  std::vector<PairVec> local(nthreads);
+#pragma omp parallel num_threads(nthreads)
+  {
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+    // Contiguous ranges of i in thread order: concatenation below is sorted by (i, j) whatever nt.
+    const std::int32_t lo = static_cast<std::int32_t>(static_cast<std::int64_t>(n) * t / nt);
+    const std::int32_t hi = static_cast<std::int32_t>(static_cast<std::int64_t>(n) * (t + 1) / nt);
+    PairVec& mine = local[t];
+    std::vector<std::int32_t> js;
+    for (std::int32_t a = lo; a < hi; ++a) {
+      js.clear();
+      int ix, iy, iz;
+      cell_of(g.x[a], ix, iy, iz);
+      for (int dz = -1; dz <= 1; ++dz) {
+        const int jz = iz + dz;
+        if (jz < 0 || jz >= nz) continue;
+        for (int sy = 0; sy < noy; ++sy) {
+          const int jy = (iy + oy[sy] + ny) % ny;
+          for (int sx = 0; sx < nox; ++sx) {
+            const int jx = (ix + ox[sx] + nx) % nx;
+            const int c = (jz * ny + jy) * nx + jx;
+            for (std::int32_t s = start[c]; s < start[c + 1]; ++s) {
+              const std::int32_t b = items[s];
+              if (b <= a || (g.fixed[a] && g.fixed[b])) continue;
+              const double cut = radius[a] + radius[b] + skin;
+              if (box.minimum_image(g.x[b] - g.x[a]).squaredNorm() < cut * cut) js.push_back(b);
+            }
+          }
+        }
+      }
+      std::sort(js.begin(), js.end());
+      for (const std::int32_t b : js) mine.emplace_back(a, b);
+    }
+  }
+  std::size_t total = 0;
+  for (const auto& l : local) total += l.size();
+  out.reserve(total);
+  for (const auto& l : local) out.insert(out.end(), l.begin(), l.end());
+  return out;
+}
+
+PairVec brute_force_pairs(const Grains& g, const PeriodicXY& box, std::span<const double> radius,
+                          double skin) {
+  PairVec out;
+  const auto n = static_cast<std::int32_t>(g.size());
+  for (std::int32_t a = 0; a < n; ++a) {
+    for (std::int32_t b = a + 1; b < n; ++b) {
+      if (g.fixed[a] && g.fixed[b]) continue;
+      const double cut = radius[a] + radius[b] + skin;
+      if (box.minimum_image(g.x[b] - g.x[a]).squaredNorm() < cut * cut) out.emplace_back(a, b);
+    }
+  }
+  return out;
+}
+
+bool PairList::stale(const Grains& g, const PeriodicXY& box, double skin) const {
+  if (x_ref.size() != g.size()) return true;
+  const double lim2 = 0.25 * skin * skin;
+  const auto n = static_cast<std::int64_t>(g.size());
+  int moved = 0;
+#pragma omp parallel for reduction(| : moved) schedule(static)
+  for (std::int64_t k = 0; k < n; ++k) {
+    if (box.minimum_image(g.x[k] - x_ref[k]).squaredNorm() > lim2) moved = 1;
+  }
+  return moved != 0;
+}
+
+void PairList::rebuild(const Grains& g, const PeriodicXY& box, std::span<const double> radius,
+                       double skin) {
+  const auto pairs = cell_list_pairs(g, box, radius, skin);
+  std::vector<std::int32_t> ni(pairs.size()), nj(pairs.size());
+  std::vector<double> nl(pairs.size(), -1.0);
+  std::vector<Vec3> ns(pairs.size(), Vec3::Zero());
+  // Merge: both lists are sorted by (i, j).
+  std::size_t o = 0;
+  for (std::size_t p = 0; p < pairs.size(); ++p) {
+    ni[p] = pairs[p].first;
+    nj[p] = pairs[p].second;
+    while (o < i.size() && (i[o] < ni[p] || (i[o] == ni[p] && j[o] < nj[p]))) ++o;
+    if (o < i.size() && i[o] == ni[p] && j[o] == nj[p]) {
+      nl[p] = lambda[o];
+      ns[p] = spring[o];
+    }
+  }
+  i = std::move(ni);
+  j = std::move(nj);
+  lambda = std::move(nl);
+  spring = std::move(ns);
+  build_incidence(g.size());
+  x_ref = g.x;
+  ++builds;
+}
+
+void PairList::build_incidence(std::size_t n_grains) {
+  offset.assign(n_grains + 1, 0);
+  for (std::size_t p = 0; p < i.size(); ++p) {
+    ++offset[i[p] + 1];
+    ++offset[j[p] + 1];
+  }
+  for (std::size_t k = 0; k < n_grains; ++k) offset[k + 1] += offset[k];
+  incident.assign(offset[n_grains], 0);
+  std::vector<std::int32_t> fill(offset.begin(), offset.end() - 1);
+  for (std::size_t p = 0; p < i.size(); ++p) {
+    incident[fill[i[p]]++] = static_cast<std::int32_t>(p);
+    incident[fill[j[p]]++] = static_cast<std::int32_t>(p);
+  }
+}
+
+}  // namespace sedpack
