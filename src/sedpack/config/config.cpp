@@ -1,0 +1,755 @@
+// Configuration parsing and validation (see config.hpp and docs/CONFIG.md).
+//
+// Flow of parse_config: TOML text -> toml::table (syntax errors carry line:column) -> the `--set`
+// overrides are parsed into single nodes -> every file key that no override replaces is applied
+// to a default Config, then every override in order -> cross-checks between keys. Each key is
+// converted and range-checked by one function (apply_key), so the file, --set and apply_override
+// all follow the same rules and produce the same messages.
+#include "sedpack/config/config.hpp"
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <initializer_list>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <utility>
+
+#include "sedpack/geometry/spheroid.hpp"
+
+namespace sedpack {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr std::int64_t kInt64Max = std::numeric_limits<std::int64_t>::max();
+constexpr std::int64_t kIntMax = std::numeric_limits<int>::max();
+
+constexpr std::array<std::string_view, 7> kSections = {"domain", "particles", "contact", "fluid",
+                                                       "run",    "analysis",  "output"};
+
+// Where a value came from: "config.toml:7" or "--set key=value", and the directory a relative
+// CSV path in that value is resolved against.
+struct Site {
+  std::string where;
+  fs::path base_dir;
+};
+
+[[noreturn]] void fail(const Site& site, const std::string& message) {
+  throw ConfigError(fmt::format("{}: {}", site.where, message));
+}
+
+// ----------------------------------------------------------------------------------------------
+// Ranges and their text ("(0, 1]", "[0, inf)")
+// ----------------------------------------------------------------------------------------------
+
+struct Interval {
+  double lo;
+  bool lo_closed;
+  double hi;
+  bool hi_closed;
+};
+
+constexpr Interval kPositive{0.0, false, kInf, false};
+constexpr Interval kNonNegative{0.0, true, kInf, false};
+constexpr Interval kUnitOpenClosed{0.0, false, 1.0, true};
+
+std::string bound_text(double v) {
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return fmt::format("{}", v);
+}
+
+std::string interval_text(const Interval& r) {
+  return fmt::format("{}{}, {}{}", r.lo_closed ? '[' : '(', bound_text(r.lo), bound_text(r.hi),
+                     r.hi_closed ? ']' : ')');
+}
+
+bool inside(double v, const Interval& r) {
+  const bool lo_ok = r.lo_closed ? v >= r.lo : v > r.lo;
+  const bool hi_ok = r.hi_closed ? v <= r.hi : v < r.hi;
+  return lo_ok && hi_ok;
+}
+
+std::string int_interval_text(std::int64_t lo, std::int64_t hi) {
+  if (hi == kInt64Max) return fmt::format("[{}, inf)", lo);
+  return fmt::format("[{}, {}]", lo, hi);
+}
+
+// ----------------------------------------------------------------------------------------------
+// Node conversion helpers
+// ----------------------------------------------------------------------------------------------
+
+std::string describe(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::string:
+      return fmt::format("string \"{}\"", n.as_string()->get());
+    case toml::node_type::integer:
+      return fmt::format("integer {}", n.as_integer()->get());
+    case toml::node_type::floating_point:
+      return fmt::format("floating-point number {}", n.as_floating_point()->get());
+    case toml::node_type::boolean:
+      return fmt::format("boolean {}", n.as_boolean()->get());
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::table:
+      return "a table";
+    default:
+      return "a date/time";
+  }
+}
+
+// A number (integers accepted and converted), finite, inside `range`.
+double read_number(const toml::node& n, const std::string& key, const Site& site,
+                   const Interval& range, std::string_view unit) {
+  double v = 0.0;
+  if (const auto* d = n.as_floating_point()) {
+    v = d->get();
+  } else if (const auto* i = n.as_integer()) {
+    v = static_cast<double>(i->get());
+  } else {
+    fail(site, fmt::format("{} must be a number{}, got {}", key,
+                           unit.empty() ? std::string() : fmt::format(" [{}]", unit), describe(n)));
+  }
+  if (!std::isfinite(v)) {
+    fail(site, fmt::format("{} = {} is not a finite number; allowed range {}", key, v,
+                           interval_text(range)));
+  }
+  if (!inside(v, range)) {
+    fail(site, fmt::format("{} = {} is out of range {}", key, v, interval_text(range)));
+  }
+  return v;
+}
+
+// An integer (a floating-point value is rejected even when it is whole), inside [lo, hi].
+std::int64_t read_integer(const toml::node& n, const std::string& key, const Site& site,
+                          std::int64_t lo, std::int64_t hi) {
+  const auto* i = n.as_integer();
+  if (i == nullptr) {
+    fail(site, fmt::format("{} must be an integer, got {}", key, describe(n)));
+  }
+  const std::int64_t v = i->get();
+  if (v < lo || v > hi) {
+    fail(site, fmt::format("{} = {} is out of range {}", key, v, int_interval_text(lo, hi)));
+  }
+  return v;
+}
+
+const std::string& read_string(const toml::node& n, const std::string& key, const Site& site) {
+  const auto* s = n.as_string();
+  if (s == nullptr) fail(site, fmt::format("{} must be a string, got {}", key, describe(n)));
+  return s->get();
+}
+
+template <class E>
+E read_choice(const toml::node& n, const std::string& key, const Site& site,
+              std::initializer_list<std::pair<std::string_view, E>> choices) {
+  std::string allowed;
+  for (const auto& c : choices) {
+    allowed += fmt::format("{}\"{}\"", allowed.empty() ? "" : " | ", c.first);
+  }
+  const auto* s = n.as_string();
+  if (s == nullptr) {
+    fail(site, fmt::format("{} must be one of {}, got {}", key, allowed, describe(n)));
+  }
+  for (const auto& c : choices) {
+    if (s->get() == c.first) return c.second;
+  }
+  fail(site,
+       fmt::format("{} = \"{}\" is not allowed; it must be one of {}", key, s->get(), allowed));
+}
+
+// ----------------------------------------------------------------------------------------------
+// Enum names
+// ----------------------------------------------------------------------------------------------
+
+std::string_view base_name(BaseKind b) {
+  return b == BaseKind::Floor ? "floor" : "random_layer";
+}
+std::string_view model_name(FluidModel m) {
+  return m == FluidModel::Stokes ? "stokes" : "quiescent";
+}
+std::string_view drag_area_name(DragArea d) {
+  return d == DragArea::Equivalent ? "equivalent" : "projected";
+}
+
+// ----------------------------------------------------------------------------------------------
+// The keys
+// ----------------------------------------------------------------------------------------------
+
+// particles.initial: "random", or a CSV file that must exist. Relative paths are resolved against
+// the site's base directory and stored absolute, so a checkpoint or a sweep case directory can be
+// read from anywhere.
+std::string resolve_initial(const toml::node& n, const std::string& key, const Site& site) {
+  const std::string& text = read_string(n, key, site);
+  if (text == "random") return text;
+  if (text.empty()) {
+    fail(site, fmt::format("{} is empty; it must be \"random\" or the path of a CSV file", key));
+  }
+  fs::path p(text);
+  if (p.is_relative()) p = site.base_dir / p;
+  p = fs::absolute(p).lexically_normal();
+  std::error_code ec;
+  if (!fs::is_regular_file(p, ec)) {
+    fail(site, fmt::format("{} = \"{}\": the file {} does not exist (it must be \"random\" or the "
+                           "path of a CSV file; relative paths are resolved against the config "
+                           "file's directory)",
+                           key, text, p.string()));
+  }
+  return p.string();
+}
+
+void apply_key(Config& c, const std::string& key, const toml::node& n, const Site& site) {
+  // [domain]
+  if (key == "domain.width") {
+    c.domain.width = read_number(n, key, site, kPositive, "m");
+  } else if (key == "domain.height") {
+    c.domain.height = read_number(n, key, site, kPositive, "m");
+  } else if (key == "domain.base") {
+    c.domain.base = read_choice<BaseKind>(
+        n, key, site, {{"random_layer", BaseKind::RandomLayer}, {"floor", BaseKind::Floor}});
+    // [particles]
+  } else if (key == "particles.count") {
+    c.particles.count = read_integer(n, key, site, 0, kInt64Max);
+  } else if (key == "particles.equivalent_radius") {
+    c.particles.equivalent_radius = read_number(n, key, site, kPositive, "m");
+  } else if (key == "particles.aspect_ratio") {
+    c.particles.aspect_ratio = read_number(n, key, site, kUnitOpenClosed, "");
+  } else if (key == "particles.density") {
+    c.particles.density = read_number(n, key, site, kPositive, "kg/m^3");
+  } else if (key == "particles.initial") {
+    c.particles.initial = resolve_initial(n, key, site);
+    // [contact]
+  } else if (key == "contact.normal_stiffness") {
+    c.contact.normal_stiffness = read_number(n, key, site, kPositive, "N/m");
+  } else if (key == "contact.restitution") {
+    c.contact.restitution = read_number(n, key, site, kUnitOpenClosed, "");
+  } else if (key == "contact.friction") {
+    c.contact.friction = read_number(n, key, site, kNonNegative, "");
+  } else if (key == "contact.tangential_stiffness_ratio") {
+    c.contact.tangential_stiffness_ratio = read_number(n, key, site, kNonNegative, "");
+    // [fluid]
+  } else if (key == "fluid.model") {
+    c.fluid.model = read_choice<FluidModel>(
+        n, key, site, {{"quiescent", FluidModel::Quiescent}, {"stokes", FluidModel::Stokes}});
+  } else if (key == "fluid.density") {
+    c.fluid.density = read_number(n, key, site, kNonNegative, "kg/m^3");
+  } else if (key == "fluid.viscosity") {
+    c.fluid.viscosity = read_number(n, key, site, kNonNegative, "Pa s");
+  } else if (key == "fluid.gravity") {
+    c.fluid.gravity = read_number(n, key, site, kNonNegative, "m/s^2");
+  } else if (key == "fluid.drag_area") {
+    c.fluid.drag_area = read_choice<DragArea>(
+        n, key, site, {{"projected", DragArea::Projected}, {"equivalent", DragArea::Equivalent}});
+    // [run]
+  } else if (key == "run.seed") {
+    // TOML integers are signed 64-bit, so the seed range is [0, 2^63 - 1].
+    c.run.seed = static_cast<std::uint64_t>(read_integer(n, key, site, 0, kInt64Max));
+  } else if (key == "run.max_time") {
+    c.run.max_time = read_number(n, key, site, kPositive, "s");
+  } else if (key == "run.max_steps") {
+    c.run.max_steps = read_integer(n, key, site, 0, kInt64Max);
+  } else if (key == "run.time_step") {
+    if (const auto* s = n.as_string()) {
+      if (s->get() != "auto") {
+        fail(site, fmt::format("{} = \"{}\" is not allowed; it must be \"auto\" or a number of "
+                               "seconds in (0, inf)",
+                               key, s->get()));
+      }
+      c.run.time_step = 0.0;
+    } else if (n.is_number()) {
+      c.run.time_step = read_number(n, key, site, kPositive, "s");
+    } else {
+      fail(site, fmt::format("{} must be \"auto\" or a number of seconds in (0, inf), got {}", key,
+                             describe(n)));
+    }
+  } else if (key == "run.steps_per_collision") {
+    c.run.steps_per_collision = static_cast<int>(read_integer(n, key, site, 5, kIntMax));
+  } else if (key == "run.threads") {
+    c.run.threads = static_cast<int>(read_integer(n, key, site, 0, kIntMax));
+  } else if (key == "run.skin") {
+    c.run.skin = read_number(n, key, site, kPositive, "fraction of r_v");
+  } else if (key == "run.settle_force_ratio") {
+    c.run.settle_force_ratio = read_number(n, key, site, kPositive, "");
+  } else if (key == "run.settle_torque_ratio") {
+    c.run.settle_torque_ratio = read_number(n, key, site, kPositive, "");
+  } else if (key == "run.settle_speed") {
+    c.run.settle_speed = read_number(n, key, site, kPositive, "m/s");
+  } else if (key == "run.settle_time") {
+    c.run.settle_time = read_number(n, key, site, kPositive, "s");
+  } else if (key == "run.checkpoint_interval") {
+    c.run.checkpoint_interval = read_number(n, key, site, kPositive, "s of wall time");
+    // [analysis]
+  } else if (key == "analysis.slab_thickness") {
+    c.analysis.slab_thickness = read_number(n, key, site, kPositive, "m");
+  } else if (key == "analysis.slab") {
+    // "auto" (only useful from --set, to undo an explicit slab) or [z_lo, z_hi] with z_lo < z_hi.
+    if (const auto* s = n.as_string(); s != nullptr && s->get() == "auto") {
+      c.analysis.slab.reset();
+      return;
+    }
+    const auto* arr = n.as_array();
+    if (arr == nullptr || arr->size() != 2) {
+      fail(site, fmt::format("{} must be an array of two numbers [z_lo, z_hi] in m, got {}{}", key,
+                             describe(n),
+                             arr != nullptr ? fmt::format(" of {} elements", arr->size()) : ""));
+    }
+    const Interval any{-kInf, false, kInf, false};
+    const double lo = read_number(*arr->get(0), key + "[0]", site, any, "m");
+    const double hi = read_number(*arr->get(1), key + "[1]", site, any, "m");
+    if (!(lo < hi)) {
+      fail(site, fmt::format("{} = [{}, {}] is not allowed: it must be [z_lo, z_hi] with "
+                             "z_lo < z_hi",
+                             key, lo, hi));
+    }
+    c.analysis.slab = std::array<double, 2>{lo, hi};
+  } else if (key == "analysis.profile_bin") {
+    c.analysis.profile_bin = read_number(n, key, site, kPositive, "m");
+  } else if (key == "analysis.rattler_contacts") {
+    c.analysis.rattler_contacts = static_cast<int>(read_integer(n, key, site, 0, kIntMax));
+    // [output]
+  } else if (key == "output.frame_interval") {
+    c.output.frame_interval = read_number(n, key, site, kNonNegative, "s");
+  } else if (key == "output.series_interval") {
+    c.output.series_interval = read_number(n, key, site, kPositive, "s");
+  } else {
+    // config_keys() and this function list the same keys; reaching here is a programming error.
+    throw std::logic_error("sedpack config: key " + key + " has no parser");
+  }
+}
+
+bool is_key(std::string_view key) {
+  const auto& keys = config_keys();
+  return std::find(keys.begin(), keys.end(), key) != keys.end();
+}
+
+// ----------------------------------------------------------------------------------------------
+// "Did you mean" suggestions
+// ----------------------------------------------------------------------------------------------
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      const std::size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + cost});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+std::string_view leaf_of(std::string_view key) {
+  return key.substr(key.find('.') + 1);
+}
+std::string_view section_of(std::string_view key) {
+  return key.substr(0, key.find('.'));
+}
+
+// The valid key closest to `key` ("section.leaf" or a bare leaf): a leaf that exists in another
+// section scores 1, otherwise the edit distance of the whole key or of the leaf within its section.
+std::string closest_key(std::string_view key) {
+  const bool dotted = key.find('.') != std::string_view::npos;
+  const std::string_view leaf = dotted ? leaf_of(key) : key;
+  const std::string_view section = dotted ? section_of(key) : std::string_view();
+  std::string best;
+  std::size_t best_score = std::numeric_limits<std::size_t>::max();
+  for (const auto& k : config_keys()) {
+    std::size_t score = edit_distance(leaf, leaf_of(k)) + (section_of(k) == section ? 0 : 1);
+    if (dotted) score = std::min(score, edit_distance(key, k));
+    if (score < best_score) {
+      best_score = score;
+      best = k;
+    }
+  }
+  return best;
+}
+
+std::string closest_section(std::string_view name) {
+  std::string best;
+  std::size_t best_score = std::numeric_limits<std::size_t>::max();
+  for (const auto& s : kSections) {
+    const std::size_t score = edit_distance(name, s);
+    if (score < best_score) {
+      best_score = score;
+      best = s;
+    }
+  }
+  return best;
+}
+
+std::string sections_list() {
+  std::string out;
+  for (const auto& s : kSections) out += fmt::format("{}[{}]", out.empty() ? "" : " ", s);
+  return out;
+}
+
+// ----------------------------------------------------------------------------------------------
+// Overrides
+// ----------------------------------------------------------------------------------------------
+
+std::string trim(std::string_view s) {
+  const auto first = s.find_first_not_of(" \t\r\n");
+  if (first == std::string_view::npos) return {};
+  const auto last = s.find_last_not_of(" \t\r\n");
+  return std::string(s.substr(first, last - first + 1));
+}
+
+struct Override {
+  std::string key;
+  toml::table holder;  // holds the value as its only entry, "v"
+  Site site;
+  [[nodiscard]] const toml::node& value() const { return *holder.get("v"); }
+};
+
+// "key=value": the value is parsed as a TOML value; anything that is not exactly one valid TOML
+// value (a bare word such as stokes or data/two.csv) is taken as a string. Relative paths in an
+// override are resolved against the current working directory (where the command was typed).
+Override parse_override(const std::string& key_equals_value) {
+  const auto eq = key_equals_value.find('=');
+  if (eq == std::string::npos) {
+    throw ConfigError(fmt::format(
+        "--set {}: expected key=value with a dotted key, e.g. --set fluid.viscosity=0.5",
+        key_equals_value));
+  }
+  Override o;
+  o.key = trim(std::string_view(key_equals_value).substr(0, eq));
+  const std::string value = trim(std::string_view(key_equals_value).substr(eq + 1));
+  o.site = Site{fmt::format("--set {}", key_equals_value), fs::current_path()};
+  if (!is_key(o.key)) {
+    throw ConfigError(fmt::format("{}: unknown key '{}'; did you mean '{}'?", o.site.where, o.key,
+                                  closest_key(o.key)));
+  }
+  bool parsed = false;
+  try {
+    const std::string doc = "v = " + value;
+    o.holder = toml::parse(std::string_view(doc), std::string_view("--set"));
+    parsed = o.holder.size() == 1 && o.holder.contains("v");
+  } catch (const toml::parse_error&) {
+    parsed = false;
+  }
+  if (!parsed) {
+    o.holder = toml::table{};
+    o.holder.insert("v", value);
+  }
+  return o;
+}
+
+// ----------------------------------------------------------------------------------------------
+// Cross-checks between keys
+// ----------------------------------------------------------------------------------------------
+
+void cross_check(const Config& c, const Site& site) {
+  const Spheroid shape =
+      Spheroid::from_equivalent_radius(c.particles.equivalent_radius, c.particles.aspect_ratio);
+  const double b = shape.b;
+  // With periodic x and y a grain of long semi-axis b reaches 2b across; two copies of one grain
+  // a width w apart cannot touch when w >= 2 * (2b). The neighbour search also assumes it.
+  if (c.domain.width < 4.0 * b) {
+    fail(site, fmt::format("domain.width = {} is too small: it must be at least 2 * (2 * b) = {} m "
+                           "so that a grain cannot touch its own periodic image (b = r_v * "
+                           "alpha^(-2/3) = {} m for particles.equivalent_radius = {} and "
+                           "particles.aspect_ratio = {})",
+                           c.domain.width, 4.0 * b, b, c.particles.equivalent_radius,
+                           c.particles.aspect_ratio));
+  }
+  // A random fill places grains at random orientations inside the fill region, so at least one
+  // grain of any orientation (height 2b) must fit.
+  if (c.particles.initial == "random" && c.particles.count > 0 && c.domain.height < 2.0 * b) {
+    fail(site,
+         fmt::format("domain.height = {} is too small: a random fill needs at least 2 * b = {} m "
+                     "(b = r_v * alpha^(-2/3) = {} m)",
+                     c.domain.height, 2.0 * b, b));
+  }
+}
+
+// Site for a cross-check message: where the first of `keys` was set, else the source as a whole.
+Site site_for(const std::map<std::string, Site>& sites, std::initializer_list<const char*> keys,
+              const Site& fallback) {
+  for (const char* k : keys) {
+    if (auto it = sites.find(k); it != sites.end()) return it->second;
+  }
+  return fallback;
+}
+
+// ----------------------------------------------------------------------------------------------
+// TOML writing
+// ----------------------------------------------------------------------------------------------
+
+// Shortest text that reads back to the same double; always a TOML float (never an integer).
+std::string toml_double(double v) {
+  std::string s = fmt::format("{}", v);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+
+std::string toml_string(std::string_view s) {
+  std::string out = "\"";
+  for (const char ch : s) {
+    const auto u = static_cast<unsigned char>(ch);
+    if (ch == '"') {
+      out += "\\\"";
+    } else if (ch == '\\') {
+      out += "\\\\";
+    } else if (u < 0x20 || u == 0x7f) {
+      out += fmt::format("\\u{:04X}", static_cast<unsigned>(u));
+    } else {
+      out += ch;
+    }
+  }
+  out += '"';
+  return out;
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------------------
+// Public API
+// ------------------------------------------------------------------------------------------------
+
+const std::vector<std::string>& config_keys() {
+  static const std::vector<std::string> keys = {
+      "domain.width",
+      "domain.height",
+      "domain.base",
+      "particles.count",
+      "particles.equivalent_radius",
+      "particles.aspect_ratio",
+      "particles.density",
+      "particles.initial",
+      "contact.normal_stiffness",
+      "contact.restitution",
+      "contact.friction",
+      "contact.tangential_stiffness_ratio",
+      "fluid.model",
+      "fluid.density",
+      "fluid.viscosity",
+      "fluid.gravity",
+      "fluid.drag_area",
+      "run.seed",
+      "run.max_time",
+      "run.max_steps",
+      "run.time_step",
+      "run.steps_per_collision",
+      "run.threads",
+      "run.skin",
+      "run.settle_force_ratio",
+      "run.settle_torque_ratio",
+      "run.settle_speed",
+      "run.settle_time",
+      "run.checkpoint_interval",
+      "analysis.slab_thickness",
+      "analysis.slab",
+      "analysis.profile_bin",
+      "analysis.rattler_contacts",
+      "output.frame_interval",
+      "output.series_interval",
+  };
+  return keys;
+}
+
+Config parse_config(std::string_view toml_text, const std::string& source_name,
+                    const fs::path& base_dir, const std::vector<std::string>& overrides) {
+  const fs::path base = base_dir.empty() ? fs::current_path() : fs::absolute(base_dir);
+
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, std::string_view(source_name));
+  } catch (const toml::parse_error& e) {
+    throw ConfigError(fmt::format("{}:{}:{}: TOML syntax error: {}", source_name,
+                                  e.source().begin.line, e.source().begin.column, e.description()));
+  }
+
+  // Overrides first: a bad --set is reported even when the file is fine, and a file value that an
+  // override replaces is never read.
+  std::vector<Override> parsed_overrides;
+  parsed_overrides.reserve(overrides.size());
+  std::map<std::string, std::size_t> overridden;
+  for (const auto& kv : overrides) {
+    parsed_overrides.push_back(parse_override(kv));
+    overridden[parsed_overrides.back().key] = parsed_overrides.size() - 1;
+  }
+
+  auto file_site = [&](const toml::node& n) {
+    const auto line = n.source().begin.line;
+    return Site{line > 0 ? fmt::format("{}:{}", source_name, line) : source_name, base};
+  };
+
+  Config config;
+  std::map<std::string, Site> sites;  // where each key's value came from
+  for (const auto& [section_key, section_node] : root) {
+    const std::string section(section_key.str());
+    const bool known = std::find(kSections.begin(), kSections.end(), section) != kSections.end();
+    if (!known) {
+      if (section_node.is_table()) {
+        fail(file_site(section_node),
+             fmt::format("unknown section [{}]; did you mean [{}]? (valid sections: {})", section,
+                         closest_section(section), sections_list()));
+      }
+      fail(file_site(section_node),
+           fmt::format("unknown key '{}' outside any section; did you mean '{}'?", section,
+                       closest_key(section)));
+    }
+    const auto* table = section_node.as_table();
+    if (table == nullptr) {
+      fail(file_site(section_node), fmt::format("'{}' must be the section [{}], got {}", section,
+                                                section, describe(section_node)));
+    }
+    for (const auto& [leaf, node] : *table) {
+      const std::string key = section + "." + std::string(leaf.str());
+      const Site site = file_site(node);
+      if (!is_key(key)) {
+        fail(site, fmt::format("unknown key '{}'; did you mean '{}'?", key, closest_key(key)));
+      }
+      if (overridden.count(key) != 0) continue;
+      apply_key(config, key, node, site);
+      sites[key] = site;
+    }
+  }
+  for (const auto& o : parsed_overrides) {
+    apply_key(config, o.key, o.value(), o.site);
+    sites[o.key] = o.site;
+  }
+
+  cross_check(config, site_for(sites, {"domain.width"}, Site{source_name, base}));
+  return config;
+}
+
+Config load_config(const fs::path& file, const std::vector<std::string>& overrides) {
+  std::error_code ec;
+  if (!fs::exists(file, ec)) {
+    throw ConfigError(fmt::format("config file {} does not exist", file.string()));
+  }
+  if (!fs::is_regular_file(file, ec)) {
+    throw ConfigError(fmt::format("config file {} is not a regular file", file.string()));
+  }
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw ConfigError(fmt::format("config file {} cannot be read", file.string()));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw ConfigError(fmt::format("config file {} cannot be read", file.string()));
+  return parse_config(text.str(), file.string(), fs::absolute(file).parent_path(), overrides);
+}
+
+void apply_override(Config& config, const std::string& key_equals_value) {
+  const Override o = parse_override(key_equals_value);
+  Config updated = config;
+  apply_key(updated, o.key, o.value(), o.site);
+  cross_check(updated, o.site);
+  config = std::move(updated);
+}
+
+nlohmann::json config_to_json(const Config& c) {
+  nlohmann::json j;
+  j["domain"] = {
+      {"width", c.domain.width}, {"height", c.domain.height}, {"base", base_name(c.domain.base)}};
+  j["particles"] = {{"count", c.particles.count},
+                    {"equivalent_radius", c.particles.equivalent_radius},
+                    {"aspect_ratio", c.particles.aspect_ratio},
+                    {"density", c.particles.density},
+                    {"initial", c.particles.initial}};
+  j["contact"] = {{"normal_stiffness", c.contact.normal_stiffness},
+                  {"restitution", c.contact.restitution},
+                  {"friction", c.contact.friction},
+                  {"tangential_stiffness_ratio", c.contact.tangential_stiffness_ratio}};
+  j["fluid"] = {{"model", model_name(c.fluid.model)},
+                {"density", c.fluid.density},
+                {"viscosity", c.fluid.viscosity},
+                {"gravity", c.fluid.gravity},
+                {"drag_area", drag_area_name(c.fluid.drag_area)}};
+  nlohmann::json run = {{"seed", c.run.seed},
+                        {"max_time", c.run.max_time},
+                        {"max_steps", c.run.max_steps},
+                        {"steps_per_collision", c.run.steps_per_collision},
+                        {"threads", c.run.threads},
+                        {"skin", c.run.skin},
+                        {"settle_force_ratio", c.run.settle_force_ratio},
+                        {"settle_torque_ratio", c.run.settle_torque_ratio},
+                        {"settle_speed", c.run.settle_speed},
+                        {"settle_time", c.run.settle_time},
+                        {"checkpoint_interval", c.run.checkpoint_interval}};
+  if (c.run.time_step == 0.0) {
+    run["time_step"] = "auto";
+  } else {
+    run["time_step"] = c.run.time_step;
+  }
+  j["run"] = std::move(run);
+  nlohmann::json analysis = {{"slab_thickness", c.analysis.slab_thickness},
+                             {"profile_bin", c.analysis.profile_bin},
+                             {"rattler_contacts", c.analysis.rattler_contacts}};
+  if (c.analysis.slab) analysis["slab"] = {(*c.analysis.slab)[0], (*c.analysis.slab)[1]};
+  j["analysis"] = std::move(analysis);
+  j["output"] = {{"frame_interval", c.output.frame_interval},
+                 {"series_interval", c.output.series_interval}};
+  return j;
+}
+
+std::string config_to_toml(const Config& c) {
+  if (c.run.seed > static_cast<std::uint64_t>(kInt64Max)) {
+    // TOML integers are signed 64-bit; parsing can never produce such a seed.
+    throw ConfigError(fmt::format("run.seed = {} cannot be written to TOML (largest is {})",
+                                  c.run.seed, kInt64Max));
+  }
+  std::string t;
+  auto line = [&t](std::string_view key, const std::string& value) {
+    t += fmt::format("{} = {}\n", key, value);
+  };
+  auto num = [](double v) { return toml_double(v); };
+  t += "# sedpack configuration, every key resolved (written by sedpack)\n\n[domain]\n";
+  line("width", num(c.domain.width));
+  line("height", num(c.domain.height));
+  line("base", toml_string(base_name(c.domain.base)));
+  t += "\n[particles]\n";
+  line("count", fmt::format("{}", c.particles.count));
+  line("equivalent_radius", num(c.particles.equivalent_radius));
+  line("aspect_ratio", num(c.particles.aspect_ratio));
+  line("density", num(c.particles.density));
+  line("initial", toml_string(c.particles.initial));
+  t += "\n[contact]\n";
+  line("normal_stiffness", num(c.contact.normal_stiffness));
+  line("restitution", num(c.contact.restitution));
+  line("friction", num(c.contact.friction));
+  line("tangential_stiffness_ratio", num(c.contact.tangential_stiffness_ratio));
+  t += "\n[fluid]\n";
+  line("model", toml_string(model_name(c.fluid.model)));
+  line("density", num(c.fluid.density));
+  line("viscosity", num(c.fluid.viscosity));
+  line("gravity", num(c.fluid.gravity));
+  line("drag_area", toml_string(drag_area_name(c.fluid.drag_area)));
+  t += "\n[run]\n";
+  line("seed", fmt::format("{}", c.run.seed));
+  line("max_time", num(c.run.max_time));
+  line("max_steps", fmt::format("{}", c.run.max_steps));
+  line("time_step", c.run.time_step == 0.0 ? std::string("\"auto\"") : num(c.run.time_step));
+  line("steps_per_collision", fmt::format("{}", c.run.steps_per_collision));
+  line("threads", fmt::format("{}", c.run.threads));
+  line("skin", num(c.run.skin));
+  line("settle_force_ratio", num(c.run.settle_force_ratio));
+  line("settle_torque_ratio", num(c.run.settle_torque_ratio));
+  line("settle_speed", num(c.run.settle_speed));
+  line("settle_time", num(c.run.settle_time));
+  line("checkpoint_interval", num(c.run.checkpoint_interval));
+  t += "\n[analysis]\n";
+  line("slab_thickness", num(c.analysis.slab_thickness));
+  if (c.analysis.slab) {
+    line("slab", fmt::format("[{}, {}]", num((*c.analysis.slab)[0]), num((*c.analysis.slab)[1])));
+  }
+  line("profile_bin", num(c.analysis.profile_bin));
+  line("rattler_contacts", fmt::format("{}", c.analysis.rattler_contacts));
+  t += "\n[output]\n";
+  line("frame_interval", num(c.output.frame_interval));
+  line("series_interval", num(c.output.series_interval));
+  return t;
+}
+
+}  // namespace sedpack
