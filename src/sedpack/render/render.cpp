@@ -391,7 +391,8 @@ void blend(const Canvas& cv, int i, int j, const Srgb8& c, double alpha) {
 }
 
 // The analysis slab in the side view: a translucent band across the cell and two lines.
-void draw_slab(const Canvas& cv, const Scene& sc, const PeriodicXY& box, const RenderSettings& s) {
+void draw_slab(const Canvas& cv, const Scene& sc, const PeriodicXY& box, const RenderSettings& s,
+               const std::vector<std::uint8_t>& is_bg) {
   const auto [zlo, zhi] = *s.slab;
   const RenderCamera& cam = sc.cam;
   const auto plo = cam.to_pixel(Vec3(0.0, 0.0, zlo));
@@ -399,8 +400,12 @@ void draw_slab(const Canvas& cv, const Scene& sc, const PeriodicXY& box, const R
   const int i0 = static_cast<int>(std::floor(plo[0])), i1 = static_cast<int>(std::ceil(phi[0]));
   const int jt = static_cast<int>(std::lround(phi[1])), jb = static_cast<int>(std::lround(plo[1]));
   const Srgb8 band{255, 140, 60}, line{200, 40, 20};
-  for (int j = std::max(jt, 0); j < std::min(jb, cv.height); ++j)
-    for (int i = i0; i < i1; ++i) blend(cv, i, j, band, 0.20);
+  // Strong tint in the gaps, a light one over the grains so their colours stay readable.
+  for (int j = std::max(jt, 0); j < std::min(jb, cv.height); ++j) {
+    for (int i = std::max(i0, 0); i < std::min(i1, cv.width); ++i) {
+      blend(cv, i, j, band, is_bg[static_cast<std::size_t>(j) * cv.width + i] ? 0.30 : 0.10);
+    }
+  }
   const int lw = std::max(1, text_scale(s));
   const int ext = 3 * lw;  // lines run a little past the cell walls
   for (int w = 0; w < lw; ++w) {
@@ -409,8 +414,18 @@ void draw_slab(const Canvas& cv, const Scene& sc, const PeriodicXY& box, const R
       cv.set(i, jb - lw / 2 + w, line);
     }
   }
+  // Label: beside the right wall at mid-band if there is room before the legend, else just
+  // above the upper line on a white backing.
   const int ts = text_scale(s);
-  render_detail::draw_text(cv, i0, jt - lw - (render_detail::kGlyphH + 2) * ts, "slab", ts, line);
+  const int tw = render_detail::text_width("slab", ts), th = render_detail::kGlyphH * ts;
+  const int area_w = s.width - legend_width(s);
+  int li = i1 + ext + 3 * ts, lj = (jt + jb) / 2 - th / 2;
+  if (li + tw > area_w) {
+    li = i0 + 2 * ts;
+    lj = jt - lw - th - 3 * ts;
+    cv.fill_rect(li - ts, lj - ts, li + tw + ts, lj + th + ts, {255, 255, 255});
+  }
+  render_detail::draw_text(cv, li, lj, "slab", ts, line);
 }
 
 void draw_legend(const Canvas& cv, const Scene& sc, const RenderSettings& s) {
@@ -534,7 +549,7 @@ RgbImage render_image(const Grains& g, const PeriodicXY& box, const RenderSettin
     }
   }
   const Canvas cv{img.width, img.height, img.rgb.data()};
-  if (s.slab && s.view == RenderSettings::View::Side) draw_slab(cv, sc, box, s);
+  if (s.slab && s.view == RenderSettings::View::Side) draw_slab(cv, sc, box, s, is_bg);
   if (s.legend) draw_legend(cv, sc, s);
   return img;
 }
