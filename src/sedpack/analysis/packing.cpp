@@ -208,13 +208,20 @@ AnalysisResult analyze_packing(const Grains& g, const ContactList& contacts, con
     if (!(len > 0.0)) {
       r.bed_top = ztop;  // degenerate: every mobile grain lies within the base layer
     } else {
-      // Bulk value: median of the profile over the middle half of the occupied region
-      // [bed_bottom, ztop]; robust against the layering next to the base and the loose top.
+      // Bulk value: median of the profile over the bins that hold the middle half (25% to 75%)
+      // of the solid volume above bed_bottom. Weighting by volume rather than height keeps a few
+      // loose grains far above the bed from dragging the band into empty space; the median
+      // ignores the layering next to the base and the loose top.
+      const std::int64_t k_bottom = bin_of(r.bed_bottom);
+      double above = 0.0;
+      for (std::int64_t k = k_bottom; k < nb; ++k) above += bin_volume[static_cast<std::size_t>(k)];
       std::vector<double> mid;
-      const double band_lo = r.bed_bottom + 0.25 * len, band_hi = r.bed_bottom + 0.75 * len;
-      for (std::int64_t k = 0; k < nb; ++k) {
-        const double c = edge(k) + 0.5 * bin;
-        if (c >= band_lo && c <= band_hi) {
+      double cum = 0.0;
+      for (std::int64_t k = k_bottom; k < nb; ++k) {
+        const double v = bin_volume[static_cast<std::size_t>(k)];
+        const double centre = cum + 0.5 * v;
+        cum += v;
+        if (centre >= 0.25 * above && centre <= 0.75 * above) {
           mid.push_back(r.profile[static_cast<std::size_t>(k)].phi);
         }
       }
@@ -224,7 +231,6 @@ AnalysisResult analyze_packing(const Grains& g, const ContactList& contacts, con
       const double half = 0.5 * median(std::move(mid));
       // Scan down from the top for the first bin at or above half the bulk value; the top is
       // where the line between that bin's centre and the next one up crosses the threshold.
-      const std::int64_t k_bottom = bin_of(r.bed_bottom);
       r.bed_top = ztop;
       for (std::int64_t k = nb - 1; k >= k_bottom; --k) {
         const double phk = r.profile[static_cast<std::size_t>(k)].phi;
