@@ -1,9 +1,184 @@
+// sedpack: the command line (SPEC section 5). Parsing and validation happen here and in the
+// config layer; the engine receives only resolved parameter structs.
+//
+// Exit codes: 0 success, 1 internal error, 2 bad input (config, CSV, command line),
+// 3 the simulation failed (non-finite state, runaway overlap), 130 interrupted (Ctrl-C).
+#include <fmt/format.h>
+
 #include <CLI/CLI.hpp>
+#include <atomic>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "sedpack/analysis/packing.hpp"
+#include "sedpack/config/config.hpp"
+#include "sedpack/engine/engine.hpp"
+#include "sedpack/engine/run.hpp"
+#include "sedpack/io/atomic_file.hpp"
+#include "sedpack/io/contacts_csv.hpp"
+#include "sedpack/io/input_error.hpp"
+#include "sedpack/io/particles_csv.hpp"
+#include "sedpack/render/render.hpp"
+#include "sedpack/setup/initial_state.hpp"
+
+namespace fs = std::filesystem;
+using namespace sedpack;
+
+namespace {
+
+// The one piece of process-wide state: set by the SIGINT handler, polled by the run loop.
+std::atomic<bool> g_stop{false};
+
+extern "C" void on_sigint(int /*sig*/) { g_stop.store(true); }
+
+/// The config for a saved state: --config if given, else config.toml beside the CSV, else the
+/// defaults (with a warning: the box width matters for the periodic images).
+Config config_for_state(const fs::path& csv, const std::string& config_file,
+                        const std::vector<std::string>& sets) {
+  if (!config_file.empty()) return load_config(config_file, sets);
+  const fs::path beside = csv.parent_path() / "config.toml";
+  if (fs::exists(beside)) return load_config(beside, sets);
+  std::cerr << "warning: no --config and no config.toml beside " << csv
+            << ": using the default config (domain.width = 0.1 m)\n";
+  return parse_config("", "(defaults)", fs::current_path(), sets);
+}
+
+int cmd_run(const std::string& config, const std::string& out, const std::string& resume,
+            const std::vector<std::string>& sets, bool quiet) {
+  RunOptions opt;
+  opt.quiet = quiet;
+  opt.stop = &g_stop;
+  RunResult r;
+  if (!resume.empty()) {
+    r = resume_simulation(resume, sets, opt);
+    opt.out_dir = resume;
+  } else {
+    if (config.empty()) throw ConfigError("sedpack run: give CONFIG.toml or --resume DIR");
+    const Config cfg = load_config(config, sets);
+    opt.out_dir = out;
+    r = run_simulation(cfg, opt);
+  }
+  if (r.reason == StopReason::Interrupted) return 130;
+  if (!quiet) {
+    std::cout << fmt::format("{} after {:.4g} s simulated ({} steps, {:.1f} s wall); outputs in {}",
+                             r.settled ? "settled" : "stopped unsettled", r.sim_time, r.steps,
+                             r.wall_seconds, opt.out_dir.string())
+              << "\n";
+  }
+  return 0;
+}
+
+int cmd_analyze(const std::string& csv, const std::string& config, std::string out,
+                const std::vector<std::string>& sets, bool quiet) {
+  const Config cfg = config_for_state(csv, config, sets);
+  if (out.empty()) out = (fs::path(csv).parent_path() / "analysis").string();
+  fs::create_directories(out);
+  const Grains g = read_particles_csv(csv, cfg.particles.density);
+  const PeriodicXY box{cfg.domain.width, cfg.domain.width};
+  const ContactList contacts = find_contacts(g, box, cfg.contact.normal_stiffness);
+  const AnalysisResult a = analyze_packing(g, contacts, box, cfg.analysis);
+  nlohmann::json j = analysis_to_json(a);
+  j["source"] = csv;
+  j["config"] = config_to_json(cfg);
+  write_file_atomically(fs::path(out) / "summary.json",
+                        [&](std::ostream& os) { os << j.dump(2) << "\n"; });
+  write_profile_csv(a, fs::path(out) / "profile.csv");
+  write_contacts_csv(g, contacts, fs::path(out) / "contacts.csv");
+  if (!quiet) {
+    const auto show = [](const std::optional<double>& v) {
+      return v ? fmt::format("{:.4f}", *v) : std::string("null");
+    };
+    std::cout << fmt::format(
+        "Phi = {:.4f}  Z = {:.3f} (no rattlers {:.3f})  chi = {}  S2 = {}  slab [{:.4f}, {:.4f}] m, "
+        "{} grains in slab; written to {}\n",
+        a.packing_fraction, a.contact_number, a.contact_number_no_rattlers, show(a.chi),
+        show(a.s2), a.slab[0], a.slab[1], a.n_in_slab, out);
+  }
+  return 0;
+}
+
+int cmd_render(const std::string& dir, const std::string& config, int width, int height,
+               bool quiet) {
+  const fs::path csv = fs::path(dir) / "particles.csv";
+  const Config cfg = config_for_state(csv, config, {});
+  const Grains g = read_particles_csv(csv, cfg.particles.density);
+  const PeriodicXY box{cfg.domain.width, cfg.domain.width};
+  std::optional<std::array<double, 2>> slab = cfg.analysis.slab;
+  const fs::path summary = fs::path(dir) / "summary.json";
+  if (!slab && fs::exists(summary)) {
+    std::ifstream is(summary);
+    const auto j = nlohmann::json::parse(is, nullptr, false);
+    if (!j.is_discarded() && j.contains("slab") && j["slab"].is_array() && j["slab"].size() == 2) {
+      slab = std::array<double, 2>{j["slab"][0].get<double>(), j["slab"][1].get<double>()};
+    }
+  }
+  const auto files = render_run_pictures(g, box, slab, dir, width, height);
+  if (!quiet) {
+    for (const auto& f : files) std::cout << "wrote " << f.string() << "\n";
+  }
+  return 0;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"sedpack: sedimentation of ellipsoidal grains into loose packings"};
+  CLI::App app{
+      "sedpack: sedimentation of prolate ellipsoids through a viscous fluid into loose packings,\n"
+      "and their analysis (packing fraction, contact number, orientational order)."};
   app.require_subcommand(1);
+  bool quiet = false;
+  app.add_flag("-q,--quiet", quiet, "No progress or summary lines");
+
+  std::string config, out = "out", resume, csv, analyze_out, render_config;
+  std::vector<std::string> sets;
+  auto* run = app.add_subcommand("run", "Run one simulation (see docs/CONFIG.md for the keys)");
+  run->add_option("config", config, "Config file (TOML)");
+  run->add_option("-o,--out", out, "Output directory")->capture_default_str();
+  run->add_option("--resume", resume, "Continue the run in DIR from its checkpoint");
+  run->add_option("--set", sets, "Override a config key: --set fluid.viscosity=0.5 (repeatable)");
+  run->add_flag("-q,--quiet", quiet, "No progress line");
+
+  auto* analyze = app.add_subcommand("analyze", "Analyse a saved state (a particles.csv)");
+  analyze->add_option("particles", csv, "particles.csv to analyse")->required();
+  analyze->add_option("--config", config,
+                      "Config of the state (default: config.toml beside the CSV)");
+  analyze->add_option("-o,--out", analyze_out, "Output directory (default: DIR/analysis)");
+  analyze->add_option("--set", sets, "Override a config key (repeatable)");
+  analyze->add_flag("-q,--quiet", quiet, "No summary line");
+
+  std::string render_dir;
+  int width = 1200, height = 900;
+  auto* render = app.add_subcommand("render", "Write PNG pictures of a run's final packing");
+  render->add_option("dir", render_dir, "Run directory (holds particles.csv)")->required();
+  render->add_option("--config", render_config, "Config (default: DIR/config.toml)");
+  render->add_option("--width", width, "Image width in pixels")->capture_default_str();
+  render->add_option("--height", height, "Image height in pixels")->capture_default_str();
+  render->add_flag("-q,--quiet", quiet, "No file list");
+
   CLI11_PARSE(app, argc, argv);
+  std::signal(SIGINT, on_sigint);
+  try {
+    if (*run) return cmd_run(config, out, resume, sets, quiet);
+    if (*analyze) return cmd_analyze(csv, config, analyze_out, sets, quiet);
+    if (*render) return cmd_render(render_dir, render_config, width, height, quiet);
+  } catch (const ConfigError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const SetupError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const SimulationError& e) {
+    std::cerr << "simulation failed: " << e.what() << " (the last checkpoint is kept)\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
   return 0;
 }

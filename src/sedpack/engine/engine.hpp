@@ -1,0 +1,507 @@
+// The time stepper: one neighbour loop over the pair list that owns the iteration, a contact law
+// and a fluid model as compile-time policies, and a fixed-order per-grain force gather.
+//
+// Step (velocity Verlet / kick-drift-kick, SPEC section 3):
+//   kick dt/2 -> drift dt (translation; NO_SQUISH-type splitting of the free rotor in the body
+//   frame) -> rebuild the pair list if stale -> forces -> kick dt/2.
+// Velocity-dependent forces (dashpots, drag) see the half-step velocities. Linear drag terms
+// (translational beta and rotational gamma) are integrated exactly over each kick with the
+// relaxation factor (1 - exp(-x))/x, so drag never limits the time step.
+//
+// Determinism: every per-pair and per-grain computation depends only on its own inputs; each
+// grain sums its pair forces in increasing pair order. Results are bitwise identical for any
+// number of OpenMP threads.
+#pragma once
+
+#include <omp.h>
+
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "sedpack/config/params.hpp"
+#include "sedpack/contact/capsule.hpp"
+#include "sedpack/contact/floor.hpp"
+#include "sedpack/contact/perram_wertheim.hpp"
+#include "sedpack/contact/periodic.hpp"
+#include "sedpack/engine/archive.hpp"
+#include "sedpack/forces/contact_law.hpp"
+#include "sedpack/forces/drag.hpp"
+#include "sedpack/fluid/fluid_model.hpp"
+#include "sedpack/neighbor/pair_list.hpp"
+#include "sedpack/state/contact_record.hpp"
+#include "sedpack/state/grains.hpp"
+
+namespace sedpack {
+
+/// Raised when the state becomes non-finite or an overlap runs away.
+struct SimulationError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// Settings the stepper needs, derived once from the Config (see make_engine_settings).
+struct EngineSettings {
+  PeriodicXY box;
+  double dt = 1e-6;            ///< [s]
+  double gravity = 9.81;       ///< [m/s^2] along -z
+  double fluid_density = 0.0;  ///< [kg/m^3], 0 = dry
+  double viscosity = 0.0;      ///< [Pa s]
+  DragArea drag_area = DragArea::Projected;
+  double skin = 4e-4;          ///< [m] Verlet skin
+  double floor_z = 0.0;        ///< [m] the floor plane (always a contact surface)
+  double max_overlap_ratio = 0.5;  ///< stop when an overlap exceeds this fraction of a
+};
+
+/// Contact time of the linear spring-dashpot and the time step "auto" (SPEC section 3): the
+/// smallest effective mass includes the rotational lever arm b - a of each grain.
+struct TimeStepInfo {
+  double contact_time = 0.0;  ///< t_c [s]
+  double dt = 0.0;            ///< t_c / steps_per_collision [s]
+};
+TimeStepInfo auto_time_step(const Grains& g, const ContactParams& c, int steps_per_collision);
+
+/// Per-step diagnostics, computed after each step (reductions in a fixed order).
+struct StepDiagnostics {
+  double kinetic_energy = 0.0;   ///< translational + rotational, mobile grains [J]
+  double max_speed = 0.0;        ///< [m/s]
+  std::int64_t contacts = 0;     ///< grain-grain + grain-floor contacts
+  std::int64_t settled = 0;      ///< mobile grains meeting the static criterion
+  double max_overlap_ratio = 0.0;  ///< max overlap / a
+};
+
+/// Static-packing thresholds (SPEC section 1, "End state").
+struct SettleCriterion {
+  double force_ratio = 1e-2;
+  double torque_ratio = 1e-2;
+  double speed = 1e-3;
+};
+
+template <ContactLaw Law, FluidModelPolicy Fluid>
+class Engine {
+ public:
+  Engine(Grains grains, const EngineSettings& s, const Law& law, Fluid fluid)
+      : g_(std::move(grains)), s_(s), law_(law), fluid_(std::move(fluid)) {
+    const std::size_t n = g_.size();
+    radius_.resize(n);
+    inv_mass_.resize(n);
+    drag_.resize(n);
+    gamma_.resize(n);
+    weight_ref_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const Spheroid& sh = g_.shape[k];
+      radius_[k] = sh.bounding_radius();
+      inv_mass_[k] = g_.fixed[k] ? 0.0 : 1.0 / g_.mass[k];
+      drag_[k] = DragShape::make(sh);
+      const double rv = sh.equivalent_radius();
+      gamma_[k] = dry() ? 0.0 : 8.0 * kPi * s_.viscosity * rv * rv * rv;
+      const double wb = std::fabs(g_.mass[k] - s_.fluid_density * sh.volume()) * s_.gravity;
+      weight_ref_[k] = wb > 0.0 ? wb : g_.mass[k] * 9.81;
+      if (g_.fixed[k]) {
+        g_.v[k].setZero();
+        g_.w[k].setZero();
+        g_.angmom[k].setZero();
+      }
+    }
+    os_.resize(n);
+    f_ext_.assign(n, Vec3::Zero());
+    t_ext_.assign(n, Vec3::Zero());
+    beta_.assign(n, 0.0);
+    u_fluid_.assign(n, Vec3::Zero());
+    floor_spring_.assign(n, Vec3::Zero());
+    floor_active_.assign(n, 0);
+    update_angular_velocity();
+  }
+
+  // ---- state access ----
+  [[nodiscard]] const Grains& grains() const { return g_; }
+  [[nodiscard]] Grains& grains() { return g_; }
+  [[nodiscard]] const EngineSettings& settings() const { return s_; }
+  [[nodiscard]] double time() const { return time_; }
+  [[nodiscard]] std::int64_t steps() const { return steps_; }
+  [[nodiscard]] const PairList& pairs() const { return pairs_; }
+  [[nodiscard]] PairList& pairs() { return pairs_; }
+  [[nodiscard]] std::vector<Vec3>& floor_springs() { return floor_spring_; }
+  [[nodiscard]] const std::vector<Vec3>& floor_springs() const { return floor_spring_; }
+  [[nodiscard]] Fluid& fluid() { return fluid_; }
+  void set_clock(double t, std::int64_t steps) {
+    time_ = t;
+    steps_ = steps;
+  }
+  /// After the state was replaced (checkpoint load): recompute derived data and forces.
+  void invalidate() {
+    update_angular_velocity();
+    forces_valid_ = false;
+  }
+
+  /// Writes or reads (same member for both) the complete dynamic state: grains, contact
+  /// history, pair list and the forces of the last evaluation, so that a resumed run continues
+  /// bit for bit.
+  template <class Ar>
+  void archive(Ar& ar) {
+    archive_grains(ar, g_);
+    ar(time_);
+    ar(steps_);
+    ar(pairs_.i);
+    ar(pairs_.j);
+    ar(pairs_.lambda);
+    ar(pairs_.spring);
+    ar(pairs_.x_ref);
+    ar(pairs_.builds);
+    ar(floor_spring_);
+    ar(f_ext_);
+    ar(t_ext_);
+    ar(u_fluid_);
+    ar(beta_);
+    ar(pair_active_);
+    ar(pair_fn_);
+    ar(pair_ft_);
+    ar(pair_overlap_);
+    ar(floor_active_);
+    ar(floor_fn_);
+    ar(floor_ft_);
+    std::uint8_t valid = forces_valid_ ? 1 : 0;
+    ar(valid);
+    forces_valid_ = valid != 0;
+    pairs_.build_incidence(g_.size());
+    pair_force_.resize(pairs_.size());
+    pair_torque_a_.resize(pairs_.size());
+    pair_torque_b_.resize(pairs_.size());
+    for (std::size_t k = 0; k < g_.size(); ++k) {
+      os_[k] = OrientedSpheroid(g_.shape[k], g_.x[k], long_axis(g_.q[k]));
+    }
+  }
+
+  /// Advances one time step.
+  void step() {
+    const double dt = s_.dt;
+    if (!forces_valid_) {
+      prepare_pairs();
+      compute_forces();
+    }
+    kick(0.5 * dt);
+    drift(dt);
+    time_ += dt;
+    ++steps_;
+    prepare_pairs();
+    compute_forces();
+    kick(0.5 * dt);
+    store_net_forces();
+  }
+
+  /// Evaluates forces for the current state without moving (for a fresh or loaded state).
+  void refresh_forces() {
+    prepare_pairs();
+    compute_forces();
+    store_net_forces();
+  }
+
+  /// Diagnostics and the static criterion of the current state.
+  [[nodiscard]] StepDiagnostics diagnostics(const SettleCriterion& c) const {
+    StepDiagnostics d;
+    const std::size_t n = g_.size();
+    for (std::size_t p = 0; p < pair_active_.size(); ++p) d.contacts += pair_active_[p];
+    for (std::size_t k = 0; k < n; ++k) {
+      d.contacts += floor_active_[k];
+      if (g_.fixed[k]) continue;
+      const double ke = 0.5 * g_.mass[k] * g_.v[k].squaredNorm() +
+                        0.5 * g_.angmom[k].dot(g_.angmom[k].cwiseQuotient(g_.inertia[k]));
+      d.kinetic_energy += ke;
+      d.max_speed = std::fmax(d.max_speed, g_.v[k].norm());
+      if (is_settled(k, c)) ++d.settled;
+    }
+    d.max_overlap_ratio = max_overlap_ratio_;
+    return d;
+  }
+
+  [[nodiscard]] bool is_settled(std::size_t k, const SettleCriterion& c) const {
+    const double rv = g_.shape[k].equivalent_radius();
+    const double wref = weight_ref_[k];
+    return g_.force[k].norm() < c.force_ratio * wref &&
+           g_.torque[k].norm() < c.torque_ratio * wref * rv && g_.v[k].norm() < c.speed &&
+           g_.w[k].norm() * rv < c.speed;
+  }
+
+  /// The current contact network (grain-grain and grain-floor), for contacts.csv.
+  [[nodiscard]] ContactList contact_network() const {
+    ContactList out;
+    for (std::size_t p = 0; p < pairs_.size(); ++p) {
+      if (!pair_active_[p]) continue;
+      const auto a = pairs_.i[p], b = pairs_.j[p];
+      OrientedSpheroid B = os_[b];
+      B.c = os_[a].c + s_.box.minimum_image(os_[b].c - os_[a].c);
+      const PWContact pw = perram_wertheim(os_[a], B, pairs_.lambda[p]);
+      out.push_back({a, b, s_.box.wrap(pw.point), pw.normal, pw.overlap, pair_fn_[p], pair_ft_[p]});
+    }
+    for (std::size_t k = 0; k < g_.size(); ++k) {
+      if (!floor_active_[k]) continue;
+      const FloorContact fc = floor_contact(os_[k], s_.floor_z);
+      out.push_back({static_cast<std::int64_t>(k), -1, fc.point, -Vec3::UnitZ(), fc.overlap,
+                     floor_fn_[k], floor_ft_[k]});
+    }
+    return out;
+  }
+
+ private:
+  [[nodiscard]] bool dry() const { return s_.fluid_density <= 0.0; }
+
+  void update_angular_velocity() {
+    const auto n = static_cast<std::int64_t>(g_.size());
+#pragma omp parallel for schedule(static)
+    for (std::int64_t k = 0; k < n; ++k) {
+      g_.w[k] = g_.q[k] * g_.angmom[k].cwiseQuotient(g_.inertia[k]);
+    }
+  }
+
+  void prepare_pairs() {
+    if (pairs_.stale(g_, s_.box, s_.skin)) {
+      pairs_.rebuild(g_, s_.box, radius_, s_.skin);
+    }
+    const std::size_t np = pairs_.size();
+    pair_force_.resize(np);
+    pair_torque_a_.resize(np);
+    pair_torque_b_.resize(np);
+    pair_active_.resize(np);
+    pair_fn_.resize(np);
+    pair_ft_.resize(np);
+    pair_overlap_.resize(np);
+    floor_fn_.resize(g_.size());
+    floor_ft_.resize(g_.size());
+  }
+
+  void compute_forces() {
+    const auto n = static_cast<std::int64_t>(g_.size());
+    const auto np = static_cast<std::int64_t>(pairs_.size());
+    const double dt = s_.dt;
+    fluid_.begin_step(g_, dt);
+#pragma omp parallel
+    {
+#pragma omp for schedule(static)
+      for (std::int64_t k = 0; k < n; ++k) {
+        os_[k] = OrientedSpheroid(g_.shape[k], g_.x[k], long_axis(g_.q[k]));
+      }
+      // ---- pair loop: broad (bounding spheres), mid (capsules), narrow (PW) phases ----
+#pragma omp for schedule(static)
+      for (std::int64_t p = 0; p < np; ++p) {
+        pair_active_[p] = 0;
+        pair_overlap_[p] = 0.0;
+        const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
+        const Vec3 d = s_.box.minimum_image(g_.x[b] - g_.x[a]);
+        const double rr = radius_[a] + radius_[b];
+        const Spheroid& sa = g_.shape[a];
+        const Spheroid& sb = g_.shape[b];
+        if (d.squaredNorm() >= rr * rr ||
+            !capsules_overlap(Vec3::Zero(), os_[a].u, sa.capsule_half_length(),
+                              sa.capsule_radius(), d, os_[b].u, sb.capsule_half_length(),
+                              sb.capsule_radius())) {
+          pairs_.spring[p].setZero();
+          continue;
+        }
+        OrientedSpheroid B = os_[b];
+        B.c = g_.x[a] + d;
+        const PWContact pw = perram_wertheim(os_[a], B, pairs_.lambda[p]);
+        pairs_.lambda[p] = pw.lambda;
+        if (!pw.touching) {
+          pairs_.spring[p].setZero();
+          continue;
+        }
+        const Vec3 ra = pw.point - g_.x[a];
+        const Vec3 rb = pw.point - B.c;
+        const Vec3 vrel = (g_.v[b] + g_.w[b].cross(rb)) - (g_.v[a] + g_.w[a].cross(ra));
+        const double meff = 1.0 / (inv_mass_[a] + inv_mass_[b]);
+        const ContactForce cf = law_.evaluate(pw.normal, pw.overlap, vrel, meff, dt, pairs_.spring[p]);
+        pair_active_[p] = 1;
+        pair_force_[p] = cf.on_b;
+        pair_torque_a_[p] = ra.cross(-cf.on_b);
+        pair_torque_b_[p] = rb.cross(cf.on_b);
+        pair_fn_[p] = cf.fn;
+        pair_ft_[p] = cf.ft;
+        pair_overlap_[p] = pw.overlap / std::fmin(sa.a, sb.a);
+      }
+      // ---- per-grain gather in fixed pair order, floor, body and fluid forces ----
+#pragma omp for schedule(static)
+      for (std::int64_t k = 0; k < n; ++k) {
+        floor_active_[k] = 0;
+        floor_fn_[k] = 0.0;
+        floor_ft_[k] = 0.0;
+        if (g_.fixed[k]) {
+          f_ext_[k].setZero();
+          t_ext_[k].setZero();
+          beta_[k] = 0.0;
+          continue;
+        }
+        Vec3 F(0.0, 0.0, -g_.mass[k] * s_.gravity);
+        Vec3 T = Vec3::Zero();
+        for (std::int32_t e = pairs_.offset[k]; e < pairs_.offset[k + 1]; ++e) {
+          const std::int32_t p = pairs_.incident[e];
+          if (!pair_active_[p]) continue;
+          if (pairs_.i[p] == k) {
+            F -= pair_force_[p];
+            T += pair_torque_a_[p];
+          } else {
+            F += pair_force_[p];
+            T += pair_torque_b_[p];
+          }
+        }
+        const FloorContact fc = floor_contact(os_[k], s_.floor_z);
+        if (fc.touching) {
+          const Vec3 r = fc.point - g_.x[k];
+          const Vec3 vrel = -(g_.v[k] + g_.w[k].cross(r));  // floor relative to grain
+          const ContactForce cf =
+              law_.evaluate(-Vec3::UnitZ(), fc.overlap, vrel, g_.mass[k], dt, floor_spring_[k]);
+          F -= cf.on_b;
+          T += r.cross(-cf.on_b);
+          floor_active_[k] = 1;
+          floor_fn_[k] = cf.fn;
+          floor_ft_[k] = cf.ft;
+        } else {
+          floor_spring_[k].setZero();
+        }
+        beta_[k] = 0.0;
+        if (!dry()) {
+          const FluidSample fs = fluid_.sample(static_cast<std::size_t>(k), g_.x[k]);
+          F -= g_.shape[k].volume() * fs.grad_p;  // pressure gradient: buoyancy in a fluid at rest
+          const Vec3 rel = fs.u - g_.v[k];
+          const double speed = rel.norm();
+          const Vec3 dir = speed > 0.0 ? Vec3(rel / speed) : Vec3(Vec3::UnitZ());
+          const double aperp = g_.shape[k].projected_area(os_[k].u, dir);
+          const double area = s_.drag_area == DragArea::Projected ? aperp : drag_[k].ref_area;
+          beta_[k] = drag_beta(s_.fluid_density, s_.viscosity, speed, aperp, area, drag_[k]);
+          u_fluid_[k] = fs.u;
+          T += gamma_[k] * fs.half_curl;
+          fluid_.deposit(static_cast<std::size_t>(k), beta_[k] * rel);
+        }
+        f_ext_[k] = F;
+        t_ext_[k] = T;
+      }
+    }
+    double mo = 0.0;
+    for (std::int64_t p = 0; p < np; ++p) mo = std::fmax(mo, pair_overlap_[p]);
+    max_overlap_ratio_ = mo;
+    if (!(mo <= s_.max_overlap_ratio)) {
+      report_runaway();
+    }
+    forces_valid_ = true;
+  }
+
+  /// Exact kick over h for m dv/dt = F + beta (u - v), beta frozen (and likewise for rotation).
+  void kick(double h) {
+    const auto n = static_cast<std::int64_t>(g_.size());
+#pragma omp parallel for schedule(static)
+    for (std::int64_t k = 0; k < n; ++k) {
+      if (g_.fixed[k]) continue;
+      const double im = inv_mass_[k];
+      const double b = beta_[k];
+      const Vec3 F = f_ext_[k] + b * (u_fluid_[k] - g_.v[k]);
+      g_.v[k] += (h * im * relax_factor(b * h * im)) * F;
+      // Rotation, body frame: dL_c/dt = tau_c - gamma L_c / I_c.
+      const Vec3 tb = g_.q[k].conjugate() * t_ext_[k];
+      Vec3& L = g_.angmom[k];
+      const Vec3& I = g_.inertia[k];
+      for (int c = 0; c < 3; ++c) {
+        const double rate = gamma_[k] / I[c];
+        L[c] += h * relax_factor(rate * h) * (tb[c] - rate * L[c]);
+      }
+      g_.w[k] = g_.q[k] * L.cwiseQuotient(I);
+    }
+  }
+
+  /// Rotation of the free rotor about body axis c by angle omega_c * h, with the body-frame
+  /// angular momentum counter-rotated (the NO_SQUISH splitting, Miller et al. 2002).
+  static void rotate_body_axis(Quat& q, Vec3& L, const Vec3& I, int c, double h) {
+    const double theta = h * L[c] / I[c];
+    const double ch = std::cos(0.5 * theta), sh = std::sin(0.5 * theta);
+    Quat r(ch, 0.0, 0.0, 0.0);
+    r.coeffs()[c] = sh;  // coeffs() = (x, y, z, w)
+    q = q * r;
+    const double ct = std::cos(theta), st = std::sin(theta);
+    const int c1 = (c + 1) % 3, c2 = (c + 2) % 3;
+    const double l1 = L[c1], l2 = L[c2];
+    L[c1] = ct * l1 + st * l2;
+    L[c2] = -st * l1 + ct * l2;
+  }
+
+  void drift(double h) {
+    const auto n = static_cast<std::int64_t>(g_.size());
+    int bad = 0;
+#pragma omp parallel for schedule(static) reduction(| : bad)
+    for (std::int64_t k = 0; k < n; ++k) {
+      if (g_.fixed[k]) continue;
+      g_.x[k] = s_.box.wrap(g_.x[k] + h * g_.v[k]);
+      Quat& q = g_.q[k];
+      Vec3& L = g_.angmom[k];
+      const Vec3& I = g_.inertia[k];
+      rotate_body_axis(q, L, I, 2, 0.5 * h);
+      rotate_body_axis(q, L, I, 1, 0.5 * h);
+      rotate_body_axis(q, L, I, 0, h);
+      rotate_body_axis(q, L, I, 1, 0.5 * h);
+      rotate_body_axis(q, L, I, 2, 0.5 * h);
+      q.normalize();
+      g_.w[k] = q * L.cwiseQuotient(I);
+      if (!g_.x[k].allFinite() || !g_.v[k].allFinite() || !L.allFinite()) bad = 1;
+    }
+    if (bad) {
+      for (std::int64_t k = 0; k < n; ++k) {
+        if (!g_.x[k].allFinite() || !g_.v[k].allFinite() || !g_.angmom[k].allFinite()) {
+          throw SimulationError("non-finite state of grain id " + std::to_string(g_.id[k]) +
+                                " at step " + std::to_string(steps_ + 1));
+        }
+      }
+    }
+  }
+
+  /// Net force and torque at the end of the step (drag at the final velocity), for the static
+  /// criterion and the outputs.
+  void store_net_forces() {
+    const auto n = static_cast<std::int64_t>(g_.size());
+#pragma omp parallel for schedule(static)
+    for (std::int64_t k = 0; k < n; ++k) {
+      if (g_.fixed[k]) {
+        g_.force[k].setZero();
+        g_.torque[k].setZero();
+        continue;
+      }
+      g_.force[k] = f_ext_[k] + beta_[k] * (u_fluid_[k] - g_.v[k]);
+      g_.torque[k] = t_ext_[k] - gamma_[k] * g_.w[k];
+    }
+  }
+
+  [[noreturn]] void report_runaway() const {
+    std::size_t worst = 0;
+    for (std::size_t p = 1; p < pair_overlap_.size(); ++p) {
+      if (!(pair_overlap_[p] <= pair_overlap_[worst])) worst = p;
+    }
+    throw SimulationError("runaway overlap between grains id " +
+                          std::to_string(g_.id[pairs_.i[worst]]) + " and id " +
+                          std::to_string(g_.id[pairs_.j[worst]]) + " at step " +
+                          std::to_string(steps_) + ": overlap / a = " +
+                          std::to_string(pair_overlap_[worst]) +
+                          " (the time step is too large or the stiffness too low)");
+  }
+
+  Grains g_;
+  EngineSettings s_;
+  Law law_;
+  Fluid fluid_;
+  PairList pairs_;
+  double time_ = 0.0;
+  std::int64_t steps_ = 0;
+  bool forces_valid_ = false;
+  double max_overlap_ratio_ = 0.0;
+  // cold per-grain constants
+  std::vector<double> radius_, inv_mass_, gamma_, weight_ref_;
+  std::vector<DragShape> drag_;
+  // per-step work arrays (sized once; no allocation per step)
+  std::vector<OrientedSpheroid> os_;
+  std::vector<Vec3> f_ext_, t_ext_, u_fluid_;
+  std::vector<double> beta_;
+  std::vector<Vec3> pair_force_, pair_torque_a_, pair_torque_b_;
+  std::vector<std::uint8_t> pair_active_;
+  std::vector<double> pair_fn_, pair_ft_, pair_overlap_;
+  std::vector<Vec3> floor_spring_;
+  std::vector<std::uint8_t> floor_active_;
+  std::vector<double> floor_fn_, floor_ft_;
+};
+
+}  // namespace sedpack

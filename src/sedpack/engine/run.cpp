@@ -1,0 +1,354 @@
+#include "sedpack/engine/run.hpp"
+
+#include <fmt/format.h>
+#include <omp.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "sedpack/analysis/packing.hpp"
+#include "sedpack/config/config.hpp"
+#include "sedpack/engine/engine.hpp"
+#include "sedpack/io/atomic_file.hpp"
+#include "sedpack/io/contacts_csv.hpp"
+#include "sedpack/io/particles_csv.hpp"
+#include "sedpack/io/series.hpp"
+#include "sedpack/io/vtk.hpp"
+#include "sedpack/io/xyz.hpp"
+#include "sedpack/setup/initial_state.hpp"
+
+namespace sedpack {
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+constexpr char kMagic[] = "SEDPACK-CHECKPOINT-1";
+
+const char* reason_name(StopReason r) {
+  switch (r) {
+    case StopReason::Settled: return "settled";
+    case StopReason::MaxTime: return "max_time";
+    case StopReason::MaxSteps: return "max_steps";
+    case StopReason::Interrupted: return "interrupted";
+  }
+  return "unknown";
+}
+
+/// What the driver loop keeps besides the engine (saved in checkpoints too).
+struct DriverState {
+  double settle_since = -1.0;  ///< sim time since which every grain meets the criterion, or -1
+  double wall_before = 0.0;    ///< wall seconds of earlier sessions of this run
+  double dt = 0.0;
+  double contact_time = 0.0;
+  template <class Ar>
+  void archive(Ar& ar) {
+    ar(settle_since);
+    ar(wall_before);
+    ar(dt);
+    ar(contact_time);
+  }
+};
+
+EngineSettings make_settings(const Config& cfg, double dt) {
+  EngineSettings s;
+  s.box = PeriodicXY{cfg.domain.width, cfg.domain.width};
+  s.dt = dt;
+  s.gravity = cfg.fluid.gravity;
+  s.fluid_density = cfg.fluid.density;
+  s.viscosity = cfg.fluid.viscosity;
+  s.drag_area = cfg.fluid.drag_area;
+  s.skin = cfg.run.skin * cfg.particles.equivalent_radius;
+  return s;
+}
+
+LinearSpringDashpot make_law(const Config& cfg) {
+  return LinearSpringDashpot::make(cfg.contact.normal_stiffness,
+                                   cfg.contact.tangential_stiffness_ratio, cfg.contact.restitution,
+                                   cfg.contact.friction);
+}
+
+using QuiescentEngine = Engine<LinearSpringDashpot, QuiescentFluid>;
+
+QuiescentEngine make_engine(const Config& cfg, Grains g, double dt) {
+  if (cfg.fluid.model != FluidModel::Quiescent) {
+    throw ConfigError(
+        "fluid.model = \"stokes\" is not available in this version (use \"quiescent\")");
+  }
+  return QuiescentEngine(std::move(g), make_settings(cfg, dt), make_law(cfg),
+                         QuiescentFluid(cfg.fluid.density, cfg.fluid.gravity));
+}
+
+void write_checkpoint(const fs::path& dir, const Config& cfg, DriverState ds, double wall_now,
+                      QuiescentEngine& e) {
+  ds.wall_before = wall_now;
+  write_file_atomically(dir / kCheckpointFile, [&](std::ostream& os) {
+    ArchiveWriter ar(os);
+    std::string magic = kMagic;
+    ar(magic);
+    std::string toml = config_to_toml(cfg);
+    ar(toml);
+    ds.archive(ar);
+    e.archive(ar);
+  });
+}
+
+class Driver {
+ public:
+  Driver(Config cfg, QuiescentEngine engine, DriverState ds, RunOptions opt, bool resumed)
+      : cfg_(std::move(cfg)), e_(std::move(engine)), ds_(ds), opt_(std::move(opt)),
+        resumed_(resumed) {
+    if (!opt_.log) {
+      opt_.log = [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); };
+    }
+    for (std::size_t k = 0; k < e_.grains().size(); ++k) n_mobile_ += e_.grains().fixed[k] ? 0 : 1;
+  }
+
+  RunResult run() {
+    const fs::path& dir = opt_.out_dir;
+    const double dt = ds_.dt;
+    const auto per = [dt](double interval) {
+      return std::max<std::int64_t>(1, std::llround(interval / dt));
+    };
+    const std::int64_t n_series = per(cfg_.output.series_interval);
+    const std::int64_t n_frame = cfg_.output.frame_interval > 0 ? per(cfg_.output.frame_interval) : 0;
+    const SettleCriterion crit{cfg_.run.settle_force_ratio, cfg_.run.settle_torque_ratio,
+                               cfg_.run.settle_speed};
+    SeriesWriter series(dir / "series.csv",
+                        {"t", "kinetic_energy", "max_speed", "contacts", "settled_grains",
+                         "max_overlap_ratio", "pair_list_builds"},
+                        resumed_, e_.time());
+    FrameWriter frames(dir, resumed_, e_.time());
+    if (!resumed_) {
+      e_.refresh_forces();
+      emit_series(series, e_.diagnostics(crit));
+      if (n_frame) frames.write(e_.grains(), e_.time());
+    }
+    const auto t0 = Clock::now();
+    auto last_ckpt = t0, last_progress = t0;
+    const std::int64_t steps0 = e_.steps();
+    const double time0 = e_.time();
+    StopReason reason = StopReason::MaxTime;
+    for (;;) {
+      if (opt_.stop && opt_.stop->load()) {
+        reason = StopReason::Interrupted;
+        break;
+      }
+      if (cfg_.run.max_steps > 0 && e_.steps() >= cfg_.run.max_steps) {
+        reason = StopReason::MaxSteps;
+        break;
+      }
+      if (e_.time() >= cfg_.run.max_time - 0.5 * dt) {
+        reason = StopReason::MaxTime;
+        break;
+      }
+      e_.step();
+      const std::int64_t s = e_.steps();
+      if (s % n_series == 0) {
+        const StepDiagnostics d = e_.diagnostics(crit);
+        emit_series(series, d);
+        settled_now_ = d.settled;
+        if (d.settled == n_mobile_) {
+          if (ds_.settle_since < 0.0) ds_.settle_since = e_.time();
+          if (e_.time() - ds_.settle_since >= cfg_.run.settle_time - 0.5 * dt) {
+            reason = StopReason::Settled;
+            break;
+          }
+        } else {
+          ds_.settle_since = -1.0;
+        }
+        const auto now = Clock::now();
+        if (seconds(now - last_ckpt) >= cfg_.run.checkpoint_interval) {
+          write_checkpoint(dir, cfg_, ds_, ds_.wall_before + seconds(now - t0), e_);
+          last_ckpt = now;
+        }
+        if (!opt_.quiet && seconds(now - last_progress) >= (tty_ ? 1.0 : 30.0)) {
+          progress(seconds(now - t0), e_.steps() - steps0, e_.time() - time0);
+          last_progress = now;
+        }
+      }
+      if (n_frame && s % n_frame == 0) frames.write(e_.grains(), e_.time());
+    }
+    if (tty_ && !opt_.quiet && printed_progress_) std::fprintf(stderr, "\n");
+    const double wall = ds_.wall_before + seconds(Clock::now() - t0);
+    write_checkpoint(dir, cfg_, ds_, wall, e_);
+    RunResult r;
+    r.reason = reason;
+    r.settled = reason == StopReason::Settled;
+    r.sim_time = e_.time();
+    r.steps = e_.steps();
+    r.time_step = dt;
+    r.wall_seconds = wall;
+    r.n_grains = static_cast<std::int64_t>(e_.grains().size());
+    if (reason == StopReason::Interrupted) {
+      opt_.log(fmt::format("interrupted at t = {:.4g} s: checkpoint written; continue with "
+                           "`sedpack run --resume {}`",
+                           e_.time(), dir.string()));
+      return r;
+    }
+    write_outputs(r, frames);
+    return r;
+  }
+
+ private:
+  static double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+  void emit_series(SeriesWriter& series, const StepDiagnostics& d) {
+    const double row[] = {e_.time(),
+                          d.kinetic_energy,
+                          d.max_speed,
+                          static_cast<double>(d.contacts),
+                          static_cast<double>(d.settled),
+                          d.max_overlap_ratio,
+                          static_cast<double>(e_.pairs().builds)};
+    series.row(row);
+  }
+
+  void progress(double wall, std::int64_t steps, double simulated) {
+    const double rate = wall > 0 ? static_cast<double>(n_mobile_) * static_cast<double>(steps) / wall
+                                 : 0.0;
+    const double remaining = cfg_.run.max_time - e_.time();
+    const double eta = simulated > 0 ? remaining / simulated * wall : 0.0;
+    const std::string line = fmt::format(
+        "t = {:.4f} s of max {:.4g} s | settled {}/{} | {:.3g} grain-steps/s | ETA <= {:.0f} s",
+        e_.time(), cfg_.run.max_time, settled_now_, n_mobile_, rate, eta);
+    if (tty_) {
+      std::fprintf(stderr, "\r%s   ", line.c_str());
+    } else {
+      std::fprintf(stderr, "%s\n", line.c_str());
+    }
+    std::fflush(stderr);
+    printed_progress_ = true;
+  }
+
+  void write_outputs(const RunResult& r, FrameWriter& frames) {
+    const fs::path& dir = opt_.out_dir;
+    const Grains& g = e_.grains();
+    const PeriodicXY box = e_.settings().box;
+    const ContactList contacts = e_.contact_network();
+    const AnalysisResult a = analyze_packing(g, contacts, box, cfg_.analysis);
+    write_particles_csv(g, dir / "particles.csv");
+    write_contacts_csv(g, contacts, dir / "contacts.csv");
+    write_profile_csv(a, dir / "profile.csv");
+    write_extended_xyz(g, box, dir / "packing.xyz", e_.time());
+    frames.write(g, e_.time());
+    nlohmann::json j = analysis_to_json(a);
+    j["settled"] = r.settled;
+    j["stop_reason"] = reason_name(r.reason);
+    j["sim_time"] = r.sim_time;
+    j["steps"] = r.steps;
+    j["time_step"] = r.time_step;
+    j["contact_time"] = ds_.contact_time;
+    j["wall_seconds"] = r.wall_seconds;
+    j["threads"] = omp_get_max_threads();
+    j["n_grains_total"] = r.n_grains;
+    j["pair_list_builds"] = e_.pairs().builds;
+    j["config"] = config_to_json(cfg_);
+    write_file_atomically(dir / "summary.json", [&](std::ostream& os) { os << j.dump(2) << "\n"; });
+  }
+
+  Config cfg_;
+  QuiescentEngine e_;
+  DriverState ds_;
+  RunOptions opt_;
+  bool resumed_;
+  bool tty_ = ::isatty(2) != 0;
+  bool printed_progress_ = false;
+  std::int64_t n_mobile_ = 0;
+  std::int64_t settled_now_ = 0;
+};
+
+void set_threads(const Config& cfg) {
+  omp_set_num_threads(cfg.run.threads > 0 ? cfg.run.threads : omp_get_num_procs());
+}
+
+}  // namespace
+
+RunResult run_simulation(const Config& cfg, const RunOptions& options) {
+  set_threads(cfg);
+  fs::create_directories(options.out_dir);
+  auto log = options.log ? options.log
+                         : [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); };
+  Grains g = make_initial_state(cfg);
+  DriverState ds;
+  const TimeStepInfo ts = auto_time_step(g, cfg.contact, cfg.run.steps_per_collision);
+  ds.contact_time = ts.contact_time;
+  ds.dt = cfg.run.time_step > 0 ? cfg.run.time_step : ts.dt;
+  if (!(ds.dt > 0)) {
+    // No mobile grains: nothing collides; any step will do.
+    ds.dt = 1e-5;
+  }
+  if (cfg.run.time_step > 0 && ts.contact_time > 0 && cfg.run.time_step > ts.contact_time / 10) {
+    log(fmt::format("warning: run.time_step = {:.3g} s is more than t_c/10 = {:.3g} s "
+                    "(contact time {:.3g} s): contacts will be poorly resolved",
+                    cfg.run.time_step, ts.contact_time / 10, ts.contact_time));
+  }
+  write_file_atomically(options.out_dir / "config.toml",
+                        [&](std::ostream& os) { os << config_to_toml(cfg); });
+  if (!options.quiet) {
+    log(fmt::format("sedpack run: {} grains ({} fixed), dt = {:.3g} s (t_c = {:.3g} s), {} threads, "
+                    "output in {}",
+                    g.size(), std::count(g.fixed.begin(), g.fixed.end(), 1), ds.dt,
+                    ds.contact_time, omp_get_max_threads(), options.out_dir.string()));
+  }
+  Driver d(cfg, make_engine(cfg, std::move(g), ds.dt), ds, options, false);
+  return d.run();
+}
+
+RunResult resume_simulation(const fs::path& dir, const std::vector<std::string>& overrides,
+                            RunOptions options) {
+  const fs::path file = dir / kCheckpointFile;
+  std::ifstream is(file, std::ios::binary);
+  if (!is) throw ConfigError(fmt::format("cannot resume: no checkpoint '{}'", file.string()));
+  ArchiveReader ar(is);
+  std::string magic, toml;
+  try {
+    ar(magic);
+    if (magic != kMagic) throw std::runtime_error("not a sedpack checkpoint");
+    ar(toml);
+  } catch (const std::exception& ex) {
+    throw ConfigError(fmt::format("cannot resume from '{}': {}", file.string(), ex.what()));
+  }
+  Config cfg = parse_config(toml, file.string() + " (embedded config)", dir);
+  static const char* kAllowed[] = {"run.max_time", "run.max_steps", "run.threads",
+                                   "run.checkpoint_interval", "run.settle_force_ratio",
+                                   "run.settle_torque_ratio", "run.settle_speed",
+                                   "run.settle_time", "output."};
+  for (const auto& o : overrides) {
+    const std::string key = o.substr(0, o.find('='));
+    bool ok = false;
+    for (const char* a : kAllowed) ok = ok || key == a || (a[std::strlen(a) - 1] == '.' && key.rfind(a, 0) == 0);
+    if (!ok) {
+      throw ConfigError(fmt::format(
+          "--set {}: cannot be changed on resume (it would change the physics of the run); "
+          "allowed: run.max_time, run.max_steps, run.threads, run.checkpoint_interval, "
+          "run.settle_*, output.*",
+          key));
+    }
+    apply_override(cfg, o);
+  }
+  set_threads(cfg);
+  DriverState ds;
+  ds.archive(ar);
+  const auto pos = is.tellg();
+  Grains g;
+  archive_grains(ar, g);
+  is.seekg(pos);
+  QuiescentEngine e = make_engine(cfg, std::move(g), ds.dt);
+  e.archive(ar);
+  options.out_dir = dir;
+  if (!options.quiet) {
+    (options.log ? options.log : [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); })(
+        fmt::format("sedpack run --resume: continuing {} from t = {:.6g} s (step {})", dir.string(),
+                    e.time(), e.steps()));
+  }
+  Driver d(cfg, std::move(e), ds, options, true);
+  return d.run();
+}
+
+}  // namespace sedpack

@@ -1,0 +1,47 @@
+// `sedpack run`: one simulation from a config to its outputs (SPEC section 5), with progress,
+// checkpoints, resume, Ctrl-C handling and the end-of-run analysis.
+#pragma once
+
+#include <atomic>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "sedpack/config/params.hpp"
+
+namespace sedpack {
+
+struct RunOptions {
+  std::filesystem::path out_dir = "out";
+  bool quiet = false;
+  /// Set asynchronously (SIGINT): the run writes a checkpoint and returns as interrupted.
+  const std::atomic<bool>* stop = nullptr;
+  /// Where informational and warning lines go (default: stderr).
+  std::function<void(const std::string&)> log;
+};
+
+enum class StopReason { Settled, MaxTime, MaxSteps, Interrupted };
+
+struct RunResult {
+  StopReason reason = StopReason::MaxTime;
+  bool settled = false;
+  double sim_time = 0.0;
+  std::int64_t steps = 0;
+  double time_step = 0.0;
+  double wall_seconds = 0.0;
+  std::int64_t n_grains = 0;
+};
+
+/// Builds the initial state from `cfg` and runs it into options.out_dir.
+RunResult run_simulation(const Config& cfg, const RunOptions& options);
+
+/// Continues the run in `dir` from its checkpoint, after applying `overrides` (only run.* and
+/// output.* keys may change; others are refused because they would change the physics).
+RunResult resume_simulation(const std::filesystem::path& dir,
+                            const std::vector<std::string>& overrides, RunOptions options);
+
+/// Name of the checkpoint file in a run directory.
+inline constexpr const char* kCheckpointFile = "checkpoint.bin";
+
+}  // namespace sedpack

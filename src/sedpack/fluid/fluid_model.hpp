@@ -1,0 +1,48 @@
+// The interface between grains and a fluid model. A model provides, at a grain, the fluid
+// velocity u, the pressure gradient grad p (total: hydrostatic included, so -V grad p is the
+// buoyancy) and half the vorticity, and receives back the drag each grain feels (two-way
+// coupling). Models are compile-time policies (the FluidModelPolicy concept): the engine is
+// instantiated once per run for the chosen model. To add a model, write a class with these
+// three members and dispatch to it in engine/run.cpp.
+#pragma once
+
+#include <concepts>
+#include <cstddef>
+
+#include "sedpack/state/grains.hpp"
+
+namespace sedpack {
+
+struct FluidSample {
+  Vec3 u = Vec3::Zero();          ///< fluid velocity [m/s]
+  Vec3 grad_p = Vec3::Zero();     ///< total pressure gradient [Pa/m]
+  Vec3 half_curl = Vec3::Zero();  ///< (curl u) / 2 [1/s]
+};
+
+template <class F>
+concept FluidModelPolicy = requires(F f, const F cf, const Grains& g, std::size_t k, const Vec3& v,
+                                    double dt) {
+  { f.begin_step(g, dt) };                          // update the fluid from the grains
+  { cf.sample(k, v) } -> std::same_as<FluidSample>;  // fluid state at grain k, position v
+  { f.deposit(k, v) };                               // drag on grain k (reaction goes to the fluid)
+};
+
+/// Fluid at rest with hydrostatic pressure: u = 0, grad p = -rho_f g e_z.
+class QuiescentFluid {
+ public:
+  QuiescentFluid(double density, double gravity) : grad_p_(0.0, 0.0, -density * gravity) {}
+  void begin_step(const Grains& /*g*/, double /*dt*/) {}
+  [[nodiscard]] FluidSample sample(std::size_t /*k*/, const Vec3& /*x*/) const {
+    FluidSample s;
+    s.grad_p = grad_p_;
+    return s;
+  }
+  void deposit(std::size_t /*k*/, const Vec3& /*drag*/) {}
+
+ private:
+  Vec3 grad_p_;
+};
+
+static_assert(FluidModelPolicy<QuiescentFluid>);
+
+}  // namespace sedpack

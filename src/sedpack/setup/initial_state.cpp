@@ -1,0 +1,155 @@
+#include "sedpack/setup/initial_state.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "sedpack/contact/perram_wertheim.hpp"
+#include "sedpack/io/particles_csv.hpp"
+
+namespace sedpack {
+
+SequentialPlacer::SequentialPlacer(Grains& g, const PeriodicXY& box, double max_radius)
+    : g_(g), box_(box), cell_(2.0 * max_radius) {
+  nx_ = std::max(1, static_cast<int>(std::floor(box.lx / cell_)));
+  ny_ = std::max(1, static_cast<int>(std::floor(box.ly / cell_)));
+  for (std::size_t k = 0; k < g_.size(); ++k) insert(k);
+}
+
+std::int64_t SequentialPlacer::key(int ix, int iy, int iz) const {
+  const int x = ((ix % nx_) + nx_) % nx_, y = ((iy % ny_) + ny_) % ny_;
+  return (static_cast<std::int64_t>(iz) * ny_ + y) * nx_ + x;
+}
+
+void SequentialPlacer::insert(std::size_t index) {
+  const Vec3 p = box_.wrap(g_.x[index]);
+  const int ix = static_cast<int>(p.x() / (box_.lx / nx_));
+  const int iy = static_cast<int>(p.y() / (box_.ly / ny_));
+  const int iz = static_cast<int>(std::floor(p.z() / cell_)) + (1 << 20);
+  const std::int64_t k = key(ix, iy, iz);
+  const auto it = std::lower_bound(bucket_keys_.begin(), bucket_keys_.end(), k);
+  const auto pos = static_cast<std::size_t>(it - bucket_keys_.begin());
+  if (it == bucket_keys_.end() || *it != k) {
+    bucket_keys_.insert(it, k);
+    buckets_.insert(buckets_.begin() + static_cast<std::ptrdiff_t>(pos), std::vector<std::int64_t>());
+  }
+  buckets_[pos].push_back(static_cast<std::int64_t>(index));
+}
+
+bool SequentialPlacer::try_add(std::int64_t id, const Spheroid& shape, double density,
+                               const Vec3& pos, const Quat& ori, bool fixed) {
+  const Vec3 p = box_.wrap(pos);
+  const OrientedSpheroid A(shape, p, long_axis(ori));
+  const int ix = static_cast<int>(p.x() / (box_.lx / nx_));
+  const int iy = static_cast<int>(p.y() / (box_.ly / ny_));
+  const int iz = static_cast<int>(std::floor(p.z() / cell_)) + (1 << 20);
+  const int rx = nx_ < 3 ? 0 : 1, ry = ny_ < 3 ? 0 : 1;
+  const int sx = nx_ == 2 ? 1 : 0, sy = ny_ == 2 ? 1 : 0;  // the one other column when n = 2
+  for (int dz = -1; dz <= 1; ++dz) {
+    for (int dy = -ry; dy <= ry + sy; ++dy) {
+      for (int dx = -rx; dx <= rx + sx; ++dx) {
+        const std::int64_t k = key(ix + dx, iy + dy, iz + dz);
+        const auto it = std::lower_bound(bucket_keys_.begin(), bucket_keys_.end(), k);
+        if (it == bucket_keys_.end() || *it != k) continue;
+        for (const std::int64_t o : buckets_[static_cast<std::size_t>(it - bucket_keys_.begin())]) {
+          const Vec3 d = box_.minimum_image(g_.x[o] - p);
+          const double rr = shape.bounding_radius() + g_.shape[o].bounding_radius();
+          if (d.squaredNorm() >= rr * rr) continue;
+          const OrientedSpheroid B(g_.shape[o], p + d, long_axis(g_.q[o]));
+          if (perram_wertheim(A, B).touching) return false;
+        }
+      }
+    }
+  }
+  g_.add(id, shape, density, p, ori, fixed);
+  insert(g_.size() - 1);
+  return true;
+}
+
+BaseLayerInfo add_base_layer(Grains& g, SequentialPlacer& placer, const Spheroid& shape,
+                             double density, const PeriodicXY& box, Rng& rng,
+                             int saturation_failures) {
+  BaseLayerInfo info;
+  int failures = 0;
+  double footprint = 0.0;
+  while (failures < saturation_failures) {
+    const Quat q = rng.rotation();
+    const Vec3 u = long_axis(q);
+    const double h = shape.half_height(u);
+    const Vec3 pos(rng.uniform(0.0, box.lx), rng.uniform(0.0, box.ly),
+                   h + rng.uniform(0.0, 0.5 * shape.a));
+    if (placer.try_add(static_cast<std::int64_t>(g.size()), shape, density, pos, q, true)) {
+      failures = 0;
+      ++info.count;
+      info.top = std::max(info.top, pos.z() + h);
+      footprint += shape.projected_area(u, Vec3::UnitZ());
+    } else {
+      ++failures;
+    }
+  }
+  info.coverage = footprint / (box.lx * box.ly);
+  return info;
+}
+
+void add_random_fill(Grains& g, SequentialPlacer& placer, std::int64_t count, const Spheroid& shape,
+                     double density, const PeriodicXY& box, double z_lo, double z_hi, Rng& rng) {
+  if (count == 0) return;
+  if (!(z_hi > z_lo)) {
+    throw SetupError(fmt::format(
+        "the fill column is empty (grain centres would need z in [{:.4g}, {:.4g}] m): increase "
+        "domain.height",
+        z_lo, z_hi));
+  }
+  const double fraction =
+      static_cast<double>(count) * shape.volume() / (box.lx * box.ly * (z_hi - z_lo + 2 * shape.b));
+  // Random sequential addition of spheroids jams near a solid fraction of 0.3-0.38; refuse early.
+  if (fraction > 0.3) {
+    throw SetupError(fmt::format(
+        "particles.count = {} grains would fill {:.0f} % of the column (limit 30 % for random "
+        "sequential addition): increase domain.height or domain.width, or lower particles.count",
+        count, 100.0 * fraction));
+  }
+  constexpr int kAttemptsPerGrain = 20000;
+  for (std::int64_t n = 0; n < count; ++n) {
+    int attempt = 0;
+    for (; attempt < kAttemptsPerGrain; ++attempt) {
+      const Quat q = rng.rotation();
+      const Vec3 pos(rng.uniform(0.0, box.lx), rng.uniform(0.0, box.ly), rng.uniform(z_lo, z_hi));
+      if (placer.try_add(static_cast<std::int64_t>(g.size()), shape, density, pos, q, false)) break;
+    }
+    if (attempt == kAttemptsPerGrain) {
+      throw SetupError(fmt::format(
+          "the column holds only {} of particles.count = {} grains without overlaps: increase "
+          "domain.height or domain.width, or lower particles.count",
+          n, count));
+    }
+  }
+}
+
+Grains make_initial_state(const Config& cfg) {
+  const PeriodicXY box{cfg.domain.width, cfg.domain.width};
+  if (cfg.particles.initial != "random") {
+    Grains g = read_particles_csv(cfg.particles.initial, cfg.particles.density);
+    for (std::size_t k = 0; k < g.size(); ++k) g.x[k] = box.wrap(g.x[k]);
+    g.sync_angmom_from_w();
+    return g;
+  }
+  const Spheroid shape =
+      Spheroid::from_equivalent_radius(cfg.particles.equivalent_radius, cfg.particles.aspect_ratio);
+  Rng rng(cfg.run.seed);
+  Grains g;
+  SequentialPlacer placer(g, box, shape.bounding_radius());
+  double base_top = 0.0;
+  if (cfg.domain.base == BaseKind::RandomLayer) {
+    base_top = add_base_layer(g, placer, shape, cfg.particles.density, box, rng).top;
+  }
+  const double z_lo = base_top + shape.b;
+  const double z_hi = cfg.domain.height - shape.b;
+  g.reserve(g.size() + static_cast<std::size_t>(cfg.particles.count));
+  add_random_fill(g, placer, cfg.particles.count, shape, cfg.particles.density, box, z_lo, z_hi,
+                  rng);
+  return g;
+}
+
+}  // namespace sedpack

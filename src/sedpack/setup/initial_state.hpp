@@ -1,0 +1,63 @@
+// Initial states (SPEC section 1): the fixed random base layer, the random non-overlapping fill
+// of the column, or a state read from a particles CSV.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+
+#include "sedpack/config/params.hpp"
+#include "sedpack/contact/periodic.hpp"
+#include "sedpack/setup/rng.hpp"
+#include "sedpack/state/grains.hpp"
+
+namespace sedpack {
+
+/// The requested state cannot be built (the column cannot hold the grains, for example).
+struct SetupError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// Random sequential addition of one grain shape into a region, with the exact PW overlap test
+/// against every grain already in `g` (periodic in x and y).
+class SequentialPlacer {
+ public:
+  SequentialPlacer(Grains& g, const PeriodicXY& box, double max_radius);
+  /// True (and the grain is added) when a grain of `shape` at (pos, ori) overlaps nothing.
+  bool try_add(std::int64_t id, const Spheroid& shape, double density, const Vec3& pos,
+               const Quat& ori, bool fixed);
+
+ private:
+  [[nodiscard]] std::int64_t key(int ix, int iy, int iz) const;
+  void insert(std::size_t index);
+  Grains& g_;
+  PeriodicXY box_;
+  double cell_;
+  int nx_, ny_;
+  std::vector<std::vector<std::int64_t>> buckets_;  // setup only: allocation is fine here
+  std::vector<std::int64_t> bucket_keys_;
+};
+
+struct BaseLayerInfo {
+  std::int64_t count = 0;  ///< grains in the base layer
+  double top = 0.0;        ///< highest point of the layer [m]
+  double coverage = 0.0;   ///< sum of the grains' horizontal footprints / box area
+};
+
+/// The fixed base (domain.base = "random_layer"): grains at random positions and uniformly random
+/// orientations, each with its lowest point between the floor and a/2 above it, added by random
+/// sequential addition until `saturation_failures` consecutive attempts fail (a saturated,
+/// disordered layer; the floor plane stays a contact surface as a safeguard).
+BaseLayerInfo add_base_layer(Grains& g, SequentialPlacer& placer, const Spheroid& shape,
+                             double density, const PeriodicXY& box, Rng& rng,
+                             int saturation_failures = 4000);
+
+/// `count` mobile grains at uniformly random positions (centres with z in [z_lo, z_hi]) and
+/// orientations, at rest, without overlaps. Throws SetupError when the column cannot hold them.
+void add_random_fill(Grains& g, SequentialPlacer& placer, std::int64_t count, const Spheroid& shape,
+                     double density, const PeriodicXY& box, double z_lo, double z_hi, Rng& rng);
+
+/// The whole initial state of a run from its config: base layer (or none) and random fill, or the
+/// CSV named by particles.initial (which then holds every grain, fixed ones too).
+Grains make_initial_state(const Config& cfg);
+
+}  // namespace sedpack
