@@ -88,8 +88,8 @@ Grains read_particles_csv(const std::filesystem::path& path, double density) {
   std::size_t li = 0;
   while (li < lines.size() && skip(lines[li])) ++li;
   if (li == lines.size()) {
-    throw InputError(fmt::format("{}:{}: empty file: expected the header line '{}'", file,
-                                 lines.size() + 1, fmt::join(kParticleColumns, ",")));
+    throw InputError(fmt::format("{}:1: empty file: expected the header line '{}'", file,
+                                 fmt::join(kParticleColumns, ",")));
   }
   const std::size_t header_line = li + 1;
   const std::vector<std::string_view> header = csv::split(lines[li]);
