@@ -269,7 +269,7 @@ TEST(Config, WidthMustExceedTwiceTheGrainLength) {
             "alpha^(-2/3) = 0.002 m for particles.equivalent_radius = 0.002 and "
             "particles.aspect_ratio = 1)");
   EXPECT_EQ(error_of("[domain]\nwidth = 0.0081\n[particles]\naspect_ratio = 1\n"), "");
-  // alpha = 0.3: b = 2 mm * 0.3^(-2/3) = 4.4814 mm, so 4b = 17.93 mm.
+  // alpha = 0.3: b = 2 mm * 0.3^(-2/3) = 4.463 mm, so 4b = 17.85 mm.
   const double b = 2e-3 * std::pow(0.3, -2.0 / 3.0);
   const std::string bad = error_of("[domain]\nwidth = 0.0175\n[particles]\naspect_ratio = 0.3\n");
   EXPECT_NE(bad.find("domain.width = 0.0175 is too small"), std::string::npos) << bad;
