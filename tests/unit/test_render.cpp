@@ -363,3 +363,37 @@ TEST(Render, TenThousandGrainsRenderInSeconds) {
   EXPECT_LT(secs, 20.0);
   EXPECT_EQ(img.rgb.size(), 3u * 1200u * 900u);
 }
+
+// The run's picture set: four PNGs; with automatic height a bed taller than wide gets a
+// portrait side view and the square cell a near-square top view.
+TEST(Render, RunPicturesFitTheirHeightToTheBed) {
+  const Spheroid s = Spheroid::from_equivalent_radius(1e-3, 0.5);
+  const double spacing = 2.2 * s.b;
+  const Grains g = lattice_bed(3, 8, spacing, s, 4);  // 3 x 3 columns, 9 layers tall
+  const PeriodicXY box{3 * spacing, 3 * spacing};
+  const fs::path dir = fs::temp_directory_path() / fmt::format("sedpack_runpics_{}", ::getpid());
+  fs::create_directories(dir);
+  const auto files = render_run_pictures(g, box, std::array<double, 2>{5e-3, 9e-3}, dir, 300);
+  ASSERT_EQ(files.size(), 4u);
+  const auto size_of = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::vector<std::uint8_t> b(24);
+    in.read(reinterpret_cast<char*>(b.data()), 24);
+    return std::array<std::uint32_t, 2>{be32(b, 16), be32(b, 20)};
+  };
+  for (const auto& f : files) EXPECT_TRUE(fs::exists(f)) << f;
+  const auto side = size_of(dir / "packing_side.png");
+  const auto top = size_of(dir / "packing_top.png");
+  EXPECT_EQ(side[0], 300u);
+  // Side view: drawing area (width minus the 130-pixel legend) over the bed's aspect z/lx.
+  RenderSettings side_set;
+  side_set.view = RenderSettings::View::Side;
+  const RenderCamera cam = frame_camera(g, box, side_set);
+  const double aspect = (cam.z_max - cam.z_min) / box.lx;
+  ASSERT_GT(aspect, 1.0);
+  EXPECT_NEAR(static_cast<double>(side[1]), (300.0 - 130.0) * aspect, 1.0) << "portrait side view";
+  EXPECT_EQ(top[0], 300u);
+  // Top view of a square cell: the drawing area left of the legend is square.
+  EXPECT_NEAR(static_cast<double>(top[1]), 300.0 - 130.0, 1.0);
+  fs::remove_all(dir);
+}

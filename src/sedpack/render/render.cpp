@@ -121,7 +121,13 @@ void camera_axes(RenderSettings::View view, Vec3& r, Vec3& s, Vec3& v) {
   }
 }
 
-RenderCamera make_camera(const Grains& g, const PeriodicXY& box, const RenderSettings& s) {
+// Screen-space extent [xlo, xhi] x [ylo, yhi] of the cell and the grains' z range.
+struct Extent {
+  double xlo, xhi, ylo, yhi;
+};
+
+RenderCamera make_camera(const Grains& g, const PeriodicXY& box, const RenderSettings& s,
+                         Extent* extent_out = nullptr) {
   RenderCamera cam;
   camera_axes(s.view, cam.right, cam.up, cam.view);
   // Vertical extent of the drawn grains: centre +- half-height sqrt(Q_33).
@@ -146,6 +152,7 @@ RenderCamera make_camera(const Grains& g, const PeriodicXY& box, const RenderSet
     ylo = std::min(ylo, p.dot(cam.up));
     yhi = std::max(yhi, p.dot(cam.up));
   }
+  if (extent_out) *extent_out = {xlo, xhi, ylo, yhi};
   const double area_w = s.width - legend_width(s);
   const double margin = 0.05 * std::min(area_w, static_cast<double>(s.height));
   const double sx = (area_w - 2.0 * margin) / std::max(xhi - xlo, 1e-300);
@@ -633,14 +640,24 @@ void render_packing(const Grains& g, const PeriodicXY& box, const RenderSettings
 std::vector<std::filesystem::path> render_run_pictures(
     const Grains& g, const PeriodicXY& box, const std::optional<std::array<double, 2>>& slab,
     const std::filesystem::path& dir, int width, int height) {
+  validate(g, box, RenderSettings{});
   std::vector<std::filesystem::path> written;
   const auto one = [&](const char* name, RenderSettings::View view, ColourBy colour) {
     RenderSettings s;
     s.width = width;
-    s.height = height;
+    s.height = height > 0 ? height : width;
     s.view = view;
     s.colour = colour;
     s.slab = slab;
+    if (height <= 0) {
+      // Fit the image to the scene's shape (a tall bed gets a tall picture), within 1:2..2:1.
+      Extent e{};
+      (void)make_camera(g, box, s, &e);
+      const double area_w = s.width - legend_width(s);
+      const double want = area_w * (e.yhi - e.ylo) / std::max(e.xhi - e.xlo, 1e-300);
+      s.height = static_cast<int>(
+          std::clamp(std::lround(want), std::lround(0.5 * width), std::lround(2.0 * width)));
+    }
     const std::filesystem::path p = dir / name;
     render_packing(g, box, s, p);
     written.push_back(p);

@@ -98,9 +98,10 @@ void render_packing(const Grains& g, const PeriodicXY& box, const RenderSettings
 
 /// The standard set of pictures of a run, written into `dir`: packing_side.png (orientation
 /// colours, slab marked), packing_side_height.png (height colours, slab marked),
-/// packing_oblique.png and packing_top.png. Returns the paths written.
+/// packing_oblique.png and packing_top.png. height <= 0 fits each image's height to its view
+/// of the bed (between width/2 and 2 width). Returns the paths written.
 std::vector<std::filesystem::path> render_run_pictures(
     const Grains& g, const PeriodicXY& box, const std::optional<std::array<double, 2>>& slab,
-    const std::filesystem::path& dir, int width = 1200, int height = 900);
+    const std::filesystem::path& dir, int width = 1200, int height = 0);
 
 }  // namespace sedpack
