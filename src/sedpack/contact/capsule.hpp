@@ -49,6 +49,14 @@ namespace sedpack {
                                            const Vec3& cB, const Vec3& uB, double hB, double radB,
                                            double margin = 0.0) {
   const double reach = radA + radB + margin;
+  // Cheap early out (no divisions): every point of a segment lies within its half-length of the
+  // centre, so the segments are at least |c_B - c_A| - h_A - h_B apart. Verlet-list pairs beyond
+  // the bounding-sphere distance (in the skin) are rejected here.
+  const double far = hA + hB + reach;
+  const double d2 = (cB - cA).squaredNorm();
+  if (d2 >= far * far) {
+    return false;
+  }
   return segment_distance_squared(cA, hA * uA, cB, hB * uB) < reach * reach;
 }
 

@@ -25,10 +25,10 @@ struct PWSettings {
 };
 
 struct PWContact {
-  bool touching = false;  ///< F < 1
-  double F = 0.0;         ///< contact function value S(lambda*)
-  double lambda = 0.5;    ///< maximiser lambda* (warm start for the next step)
-  double overlap = 0.0;   ///< linear overlap xi_n along the normal (> 0 when touching) [m]
+  bool touching = false;         ///< F < 1
+  double F = 0.0;                ///< contact function value S(lambda*)
+  double lambda = 0.5;           ///< maximiser lambda* (warm start for the next step)
+  double overlap = 0.0;          ///< linear overlap xi_n along the normal (> 0 when touching) [m]
   Vec3 normal = Vec3::UnitZ();   ///< unit normal, from A to B
   Vec3 point = Vec3::Zero();     ///< contact point: midpoint of the two surface points
   Vec3 pw_point = Vec3::Zero();  ///< the PW point x0 = c_A + (1 - lambda) Q_A G^-1 r
@@ -66,13 +66,23 @@ inline double far_root(double aa, double bb, double cc) {
 
 /// Contact of A and B; B's centre must already be the minimum image relative to A.
 /// lambda_guess in (0, 1) warm-starts the iteration; anything else starts cold.
+///
+/// Implementation: x(l) = G(l)^-1 r lies in r + span(u_A, u_B), so the whole Newton iteration runs
+/// on scalars. With s, p, q as in detail::solve_G and alpha = u_A.x, beta = u_B.x (the 2x2 solve),
+///   x = (r - p alpha u_A - q beta u_B) / s,   r.x = (r.r - p alpha (u_A.r) - q beta (u_B.r)) / s,
+///   x.x = (r.x - p alpha^2 - q beta^2) / s,
+/// and D x = (Q_B - Q_A) x = dA2 x + k_B beta u_B - k_A alpha u_A gives every derivative of S from
+/// dot products that are constant over the iteration (r.r, u_A.r, u_B.r, u_A.u_B). One 2x2
+/// factorisation (two divisions) per iteration serves both G^-1 r and G^-1 D x; the vector x is
+/// formed once, at the converged lambda.
 inline PWContact perram_wertheim(const OrientedSpheroid& A, const OrientedSpheroid& B,
                                  double lambda_guess = -1.0, const PWSettings& settings = {}) {
   PWContact out;
   const Vec3 r = B.c - A.c;
   const double r2 = r.squaredNorm();
   if (r2 <= 1e-24 * std::fmin(A.a2, B.a2)) {
-    // Coincident centres: S vanishes identically. Defined result: normal +z, PW point at the centre.
+    // Coincident centres: S vanishes identically. Defined result: normal +z, PW point at the
+    // centre.
     out.touching = true;
     out.F = 0.0;
     out.lambda = 0.5;
@@ -85,69 +95,106 @@ inline PWContact perram_wertheim(const OrientedSpheroid& A, const OrientedSphero
     return out;
   }
 
+  const double c = A.u.dot(B.u);
+  const double va = A.u.dot(r);
+  const double vb = B.u.dot(r);
+  const double kA = A.k, kB = B.k;
+  const double dA2 = B.a2 - A.a2;  // Q_B - Q_A = dA2 I + kB uB uB^T - kA uA uA^T
+
   double lam;
   if (lambda_guess > 0.0 && lambda_guess < 1.0) {
     lam = lambda_guess;
   } else {
     // Cold start: exact for two spheres, lambda = rho_A / (rho_A + rho_B) with the radii along r.
-    const double rhoA = std::sqrt(A.qQ(r) / r2);
-    const double rhoB = std::sqrt(B.qQ(r) / r2);
+    const double rhoA = std::sqrt(A.a2 * r2 + kA * va * va);
+    const double rhoB = std::sqrt(B.a2 * r2 + kB * vb * vb);
     lam = rhoA / (rhoA + rhoB);
   }
 
-  const double dA2 = B.a2 - A.a2;  // Q_B - Q_A = dA2 I + kB uB uB^T - kA uA uA^T
+  // The 2x2 system of detail::solve_G at lambda l: returns s, p, q, 1/s and (alpha, beta) for
+  // right-hand side components (va, vb); the matrix is kept for the second solve.
+  struct System {
+    double s, p, q, is, m11, m12, m21, m22, idet;
+    void set(const OrientedSpheroid& a_, const OrientedSpheroid& b_, double cab, double l) {
+      s = (1.0 - l) * a_.a2 + l * b_.a2;
+      p = (1.0 - l) * a_.k;
+      q = l * b_.k;
+      is = 1.0 / s;
+      m11 = s + p;
+      m12 = q * cab;
+      m21 = p * cab;
+      m22 = s + q;
+      idet = 1.0 / (m11 * m22 - m12 * m21);  // det >= s^2 + s (p + q) > 0
+    }
+    [[nodiscard]] double alpha(double ra, double rb) const { return (m22 * ra - m12 * rb) * idet; }
+    [[nodiscard]] double beta(double ra, double rb) const { return (m11 * rb - m21 * ra) * idet; }
+  } g{};
+
   double lo = 0.0, hi = 1.0;
-  Vec3 x;
   for (int it = 0;; ++it) {
-    x = detail::solve_G(A, B, lam, r);
+    g.set(A, B, c, lam);
     out.iterations = it + 1;
-    const double f = r.dot(x);
-    const Vec3 Dx = dA2 * x + (B.k * B.u.dot(x)) * B.u - (A.k * A.u.dot(x)) * A.u;
-    const double fp = -x.dot(Dx);  // d/dl (r^T G^-1 r)
+    const double al = g.alpha(va, vb), be = g.beta(va, vb);
+    const double P = g.p * al, R = g.q * be;
+    const double f = (r2 - P * va - R * vb) * g.is;  // r^T G^-1 r
+    const double xx = (f - P * al - R * be) * g.is;  // |x|^2
+    const double kb2 = kB * be * be, ka2 = kA * al * al;
+    const double fp = -(dA2 * xx + kb2 - ka2);  // d/dl (r^T G^-1 r) = -x^T D x
+    // Components of D x along u_A and u_B, then y = G^-1 D x (dx/dl = -y) and D x . y.
+    const double dA = dA2 * al + kB * be * c - kA * al;
+    const double dB = dA2 * be + kB * be - kA * al * c;
+    const double ay = g.alpha(dA, dB), by = g.beta(dA, dB);
+    const double DxDx = dA2 * dA2 * xx + 2.0 * dA2 * (kb2 - ka2) + kB * kb2 + kA * ka2 -
+                        2.0 * kA * kB * al * be * c;
+    const double fpp = 2.0 * (DxDx - g.p * ay * dA - g.q * by * dB) * g.is;
     const double w = lam * (1.0 - lam);
     const double S1 = (1.0 - 2.0 * lam) * f + w * fp;
+    const double S2 = -2.0 * f + 2.0 * (1.0 - 2.0 * lam) * fp + w * fpp;
     if (S1 > 0.0) {
       lo = lam;
     } else {
       hi = lam;
     }
-    const Vec3 y = detail::solve_G(A, B, lam, Dx);  // dx/dl = -y
-    const double fpp = 2.0 * Dx.dot(y);
-    const double S2 = -2.0 * f + 2.0 * (1.0 - 2.0 * lam) * fp + w * fpp;
-    const double step = S2 < 0.0 ? -S1 / S2 : 0.0;
-    const double next = lam + step;
-    if (S2 < 0.0 && next > lo && next < hi) {
-      if (std::fabs(step) < settings.step_tolerance || it + 1 >= settings.max_iterations) {
-        // Accept the Newton update; move x along dx/dl to first order (error O(step^2)).
-        x -= step * y;
-        lam = next;
+    if (S2 < 0.0) {
+      const double step = -S1 / S2;
+      const double next = lam + step;
+      if (std::fabs(step) < settings.step_tolerance) {
+        // Converged. The test comes before the bracket test: a step below the rounding of
+        // lambda leaves next == lo or hi, which must not count as leaving the bracket.
+        lam = std::fmin(std::fmax(next, lo), hi);
         break;
       }
-      lam = next;
-    } else if (S1 == 0.0) {
-      break;  // exactly at the maximum
-    } else {
-      ++out.bisections;
-      lam = 0.5 * (lo + hi);
-      if (hi - lo < settings.step_tolerance || it + 1 >= settings.max_iterations) {
-        x = detail::solve_G(A, B, lam, r);
-        break;
+      if (next > lo && next < hi) {
+        lam = next;
+        if (it + 1 >= settings.max_iterations) break;
+        continue;
       }
     }
+    ++out.bisections;
+    lam = 0.5 * (lo + hi);
+    if (hi - lo < settings.step_tolerance || it + 1 >= settings.max_iterations) break;
   }
 
+  // x = G(lambda*)^-1 r as a vector, and everything that follows from it.
+  g.set(A, B, c, lam);
+  const double al = g.alpha(va, vb), be = g.beta(va, vb);
+  const Vec3 x = (r - (g.p * al) * A.u - (g.q * be) * B.u) * g.is;
+  const double xx = x.squaredNorm();
+  const double xn = std::sqrt(xx);
   out.lambda = lam;
   out.F = lam * (1.0 - lam) * r.dot(x);
   out.touching = out.F < 1.0;
-  const double xn = x.norm();
-  out.normal = x / xn;
-  const Vec3 QAx = A.Q(x);
+  const double ixn = 1.0 / xn;
+  out.normal = x * ixn;
+  const Vec3 QAx = A.a2 * x + (kA * al) * A.u;
   out.pw_point = A.c + (1.0 - lam) * QAx;
   // Intersections of the line x0 + t n with the two surfaces (M_A (x0 - c_A) = (1 - lam) x and
-  // M_B (x0 - c_B) = -lam x make the quadratics' coefficients cheap).
-  const double tA = detail::far_root(A.qM(out.normal), (1.0 - lam) * xn,
-                                     (1.0 - lam) * (1.0 - lam) * x.dot(QAx) - 1.0);
-  const double tB = detail::far_root(B.qM(out.normal), lam * xn, lam * lam * B.qQ(x) - 1.0);
+  // M_B (x0 - c_B) = -lam x make the quadratics' coefficients cheap; u.n = (u.x) / |x|).
+  const double anA = al * ixn, anB = be * ixn;
+  const double tA = detail::far_root(A.ia2 + A.km * anA * anA, (1.0 - lam) * xn,
+                                     (1.0 - lam) * (1.0 - lam) * (A.a2 * xx + kA * al * al) - 1.0);
+  const double tB = detail::far_root(B.ia2 + B.km * anB * anB, lam * xn,
+                                     lam * lam * (B.a2 * xx + kB * be * be) - 1.0);
   out.overlap = tA + tB;
   out.point = out.pw_point + 0.5 * (tA - tB) * out.normal;
   return out;
