@@ -437,7 +437,9 @@ void draw_slab(const Canvas& cv, const Scene& sc, const PeriodicXY& box, const R
 
 void draw_legend(const Canvas& cv, const Scene& sc, const RenderSettings& s) {
   const int lw = legend_width(s);
-  const int ts = text_scale(s);
+  // Text size: the image's, but small enough that the widest label ("1 upright", 9 glyphs
+  // after the bar) fits inside the legend column.
+  const int ts = std::max(1, std::min(text_scale(s), static_cast<int>((0.775 * lw - 4) / 58)));
   const Srgb8 ink{30, 30, 30};
   const int x0 = s.width - lw + std::max(10, lw / 10);
   const int bw = std::max(12, lw / 8);
