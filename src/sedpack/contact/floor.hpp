@@ -10,7 +10,7 @@ namespace sedpack {
 
 struct FloorContact {
   bool touching = false;
-  double overlap = 0.0;      ///< [m], > 0 when touching
+  double overlap = 0.0;       ///< [m], > 0 when touching
   Vec3 point = Vec3::Zero();  ///< the grain's lowest point
 };
 
