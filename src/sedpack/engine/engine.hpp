@@ -45,7 +45,7 @@ struct SimulationError : std::runtime_error {
 struct EngineSettings {
   PeriodicXY box;
   double dt = 1e-6;            ///< [s]
-  double gravity = 9.81;       ///< [m/s^2] along -z
+  Vec3 gravity = Vec3(0.0, 0.0, -9.81);  ///< [m/s^2] (the config sets only its z part)
   double fluid_density = 0.0;  ///< [kg/m^3], 0 = dry
   double viscosity = 0.0;      ///< [Pa s]
   DragArea drag_area = DragArea::Projected;
@@ -96,7 +96,7 @@ class Engine {
       drag_[k] = DragShape::make(sh);
       const double rv = sh.equivalent_radius();
       gamma_[k] = dry() ? 0.0 : 8.0 * kPi * s_.viscosity * rv * rv * rv;
-      const double wb = std::fabs(g_.mass[k] - s_.fluid_density * sh.volume()) * s_.gravity;
+      const double wb = std::fabs(g_.mass[k] - s_.fluid_density * sh.volume()) * s_.gravity.norm();
       weight_ref_[k] = wb > 0.0 ? wb : g_.mass[k] * 9.81;
       if (g_.fixed[k]) {
         g_.v[k].setZero();
@@ -104,6 +104,7 @@ class Engine {
         g_.angmom[k].setZero();
       }
     }
+    parallel_ = n >= kMinGrainsForThreads;
     os_.resize(n);
     f_ext_.assign(n, Vec3::Zero());
     t_ext_.assign(n, Vec3::Zero());
@@ -248,7 +249,7 @@ class Engine {
 
   void update_angular_velocity() {
     const auto n = static_cast<std::int64_t>(g_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (parallel_)
     for (std::int64_t k = 0; k < n; ++k) {
       g_.w[k] = g_.q[k] * g_.angmom[k].cwiseQuotient(g_.inertia[k]);
     }
@@ -275,7 +276,7 @@ class Engine {
     const auto np = static_cast<std::int64_t>(pairs_.size());
     const double dt = s_.dt;
     fluid_.begin_step(g_, dt);
-#pragma omp parallel
+#pragma omp parallel if (parallel_)
     {
 #pragma omp for schedule(static)
       for (std::int64_t k = 0; k < n; ++k) {
@@ -331,7 +332,7 @@ class Engine {
           beta_[k] = 0.0;
           continue;
         }
-        Vec3 F(0.0, 0.0, -g_.mass[k] * s_.gravity);
+        Vec3 F = g_.mass[k] * s_.gravity;
         Vec3 T = Vec3::Zero();
         for (std::int32_t e = pairs_.offset[k]; e < pairs_.offset[k + 1]; ++e) {
           const std::int32_t p = pairs_.incident[e];
@@ -388,7 +389,7 @@ class Engine {
   /// Exact kick over h for m dv/dt = F + beta (u - v), beta frozen (and likewise for rotation).
   void kick(double h) {
     const auto n = static_cast<std::int64_t>(g_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (parallel_)
     for (std::int64_t k = 0; k < n; ++k) {
       if (g_.fixed[k]) continue;
       const double im = inv_mass_[k];
@@ -425,7 +426,7 @@ class Engine {
   void drift(double h) {
     const auto n = static_cast<std::int64_t>(g_.size());
     int bad = 0;
-#pragma omp parallel for schedule(static) reduction(| : bad)
+#pragma omp parallel for schedule(static) reduction(| : bad) if (parallel_)
     for (std::int64_t k = 0; k < n; ++k) {
       if (g_.fixed[k]) continue;
       g_.x[k] = s_.box.wrap(g_.x[k] + h * g_.v[k]);
@@ -455,7 +456,7 @@ class Engine {
   /// criterion and the outputs.
   void store_net_forces() {
     const auto n = static_cast<std::int64_t>(g_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (parallel_)
     for (std::int64_t k = 0; k < n; ++k) {
       if (g_.fixed[k]) {
         g_.force[k].setZero();
@@ -480,6 +481,10 @@ class Engine {
                           " (the time step is too large or the stiffness too low)");
   }
 
+  /// Below this many grains a step is too short to share between threads (the fork/join cost
+  /// dominates); results are the same either way.
+  static constexpr std::size_t kMinGrainsForThreads = 256;
+  bool parallel_ = true;
   Grains g_;
   EngineSettings s_;
   Law law_;

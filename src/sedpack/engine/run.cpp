@@ -12,7 +12,7 @@
 
 #include "sedpack/analysis/packing.hpp"
 #include "sedpack/config/config.hpp"
-#include "sedpack/engine/engine.hpp"
+#include "sedpack/engine/factory.hpp"
 #include "sedpack/io/atomic_file.hpp"
 #include "sedpack/io/contacts_csv.hpp"
 #include "sedpack/io/particles_csv.hpp"
@@ -54,35 +54,6 @@ struct DriverState {
     ar(contact_time);
   }
 };
-
-EngineSettings make_settings(const Config& cfg, double dt) {
-  EngineSettings s;
-  s.box = PeriodicXY{cfg.domain.width, cfg.domain.width};
-  s.dt = dt;
-  s.gravity = cfg.fluid.gravity;
-  s.fluid_density = cfg.fluid.density;
-  s.viscosity = cfg.fluid.viscosity;
-  s.drag_area = cfg.fluid.drag_area;
-  s.skin = cfg.run.skin * cfg.particles.equivalent_radius;
-  return s;
-}
-
-LinearSpringDashpot make_law(const Config& cfg) {
-  return LinearSpringDashpot::make(cfg.contact.normal_stiffness,
-                                   cfg.contact.tangential_stiffness_ratio, cfg.contact.restitution,
-                                   cfg.contact.friction);
-}
-
-using QuiescentEngine = Engine<LinearSpringDashpot, QuiescentFluid>;
-
-QuiescentEngine make_engine(const Config& cfg, Grains g, double dt) {
-  if (cfg.fluid.model != FluidModel::Quiescent) {
-    throw ConfigError(
-        "fluid.model = \"stokes\" is not available in this version (use \"quiescent\")");
-  }
-  return QuiescentEngine(std::move(g), make_settings(cfg, dt), make_law(cfg),
-                         QuiescentFluid(cfg.fluid.density, cfg.fluid.gravity));
-}
 
 void write_checkpoint(const fs::path& dir, const Config& cfg, DriverState ds, double wall_now,
                       QuiescentEngine& e) {
@@ -296,7 +267,7 @@ RunResult run_simulation(const Config& cfg, const RunOptions& options) {
                     g.size(), std::count(g.fixed.begin(), g.fixed.end(), 1), ds.dt,
                     ds.contact_time, omp_get_max_threads(), options.out_dir.string()));
   }
-  Driver d(cfg, make_engine(cfg, std::move(g), ds.dt), ds, options, false);
+  Driver d(cfg, make_quiescent_engine(cfg, std::move(g), ds.dt), ds, options, false);
   return d.run();
 }
 
@@ -339,7 +310,7 @@ RunResult resume_simulation(const fs::path& dir, const std::vector<std::string>&
   Grains g;
   archive_grains(ar, g);
   is.seekg(pos);
-  QuiescentEngine e = make_engine(cfg, std::move(g), ds.dt);
+  QuiescentEngine e = make_quiescent_engine(cfg, std::move(g), ds.dt);
   e.archive(ar);
   options.out_dir = dir;
   if (!options.quiet) {

@@ -27,10 +27,11 @@ concept FluidModelPolicy = requires(F f, const F cf, const Grains& g, std::size_
   { f.deposit(k, v) };                               // drag on grain k (reaction goes to the fluid)
 };
 
-/// Fluid at rest with hydrostatic pressure: u = 0, grad p = -rho_f g e_z.
+/// Fluid at rest with hydrostatic pressure: u = 0, grad p = rho_f g (g the gravity vector,
+/// (0, 0, -9.81) m/s^2 by default).
 class QuiescentFluid {
  public:
-  QuiescentFluid(double density, double gravity) : grad_p_(0.0, 0.0, -density * gravity) {}
+  QuiescentFluid(double density, const Vec3& gravity) : grad_p_(density * gravity) {}
   void begin_step(const Grains& /*g*/, double /*dt*/) {}
   [[nodiscard]] FluidSample sample(std::size_t /*k*/, const Vec3& /*x*/) const {
     FluidSample s;

@@ -70,9 +70,9 @@ PairVec cell_list_pairs(const Grains& g, const PeriodicXY& box, std::span<const 
   int ox[3], oy[3];
   const int nox = unique_offsets(nx, ox), noy = unique_offsets(ny, oy);
 
-  const int nthreads = omp_get_max_threads();
+  const int nthreads = n >= 256 ? omp_get_max_threads() : 1;
   std::vector<PairVec> local(nthreads);
-#pragma omp parallel num_threads(nthreads)
+#pragma omp parallel num_threads(nthreads) if (n >= 256)
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
     // Contiguous ranges of i in thread order: concatenation below is sorted by (i, j) whatever nt.
@@ -131,7 +131,7 @@ bool PairList::stale(const Grains& g, const PeriodicXY& box, double skin) const 
   const double lim2 = 0.25 * skin * skin;
   const auto n = static_cast<std::int64_t>(g.size());
   int moved = 0;
-#pragma omp parallel for reduction(| : moved) schedule(static)
+#pragma omp parallel for reduction(| : moved) schedule(static) if (n >= 256)
   for (std::int64_t k = 0; k < n; ++k) {
     if (box.minimum_image(g.x[k] - x_ref[k]).squaredNorm() > lim2) moved = 1;
   }
