@@ -24,6 +24,9 @@ InclineResult incline(double mu, double theta, double t_end) {
   Grains g;
   g.add(0, s, c.particles.density, Vec3(0.1, 0.1, s.a), Quat::Identity(), false);
   g.inertia[0] = Vec3::Constant(1e30);
+  // Start at the static normal overlap, so the Coulomb limit holds from the first step (from zero
+  // overlap the grain would slip while the normal force builds up).
+  g.x[0].z() -= g.mass[0] * 9.81 * std::cos(theta) / c.contact.normal_stiffness;
   EngineSettings st = make_engine_settings(c, auto_dt(g, c));
   st.gravity = 9.81 * Vec3(std::sin(theta), 0.0, -std::cos(theta));
   QuiescentEngine e(g, st, make_contact_law(c), QuiescentFluid(0.0, st.gravity));
