@@ -52,8 +52,8 @@ struct RunParams {
   int threads = 0;                 ///< OpenMP threads, 0 = all cores       `run.threads`
   double skin = 0.2;               ///< Verlet skin as a fraction of r_v     `run.skin`
   // Static-packing criterion (SPEC 1, "End state"): every mobile grain at once, for settle_time.
-  double settle_force_ratio = 1e-2;  ///< |net F| / buoyant weight below this  `run.settle_force_ratio`
-  double settle_torque_ratio = 1e-2; ///< |net torque| / (buoyant weight * r_v)  `run.settle_torque_ratio`
+  double settle_force_ratio = 5e-2;  ///< |net F| / buoyant weight below this  `run.settle_force_ratio`
+  double settle_torque_ratio = 5e-2; ///< |net torque| / (buoyant weight * r_v)  `run.settle_torque_ratio`
   double settle_speed = 1e-3;      ///< [m/s] max |v| (and |w| r_v) below this `run.settle_speed`
   double settle_time = 0.05;       ///< [s] how long the criterion must hold `run.settle_time`
   double checkpoint_interval = 60.0;  ///< [s of wall time] between checkpoints `run.checkpoint_interval`

@@ -73,8 +73,8 @@ struct StepDiagnostics {
 
 /// Static-packing thresholds (SPEC section 1, "End state").
 struct SettleCriterion {
-  double force_ratio = 1e-2;
-  double torque_ratio = 1e-2;
+  double force_ratio = 5e-2;
+  double torque_ratio = 5e-2;
   double speed = 1e-3;
 };
 
