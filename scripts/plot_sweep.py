@@ -1,0 +1,259 @@
+#!/usr/bin/python3
+"""Figures of a sedpack sweep: the paper's Figures 2-4 and chi against Phi.
+
+Usage: scripts/plot_sweep.py OUT
+
+Reads OUT/results_mean.csv (seed means and standard errors) and OUT/results.csv (one row per
+case), both written by `sedpack sweep`, and writes into OUT, each as PNG and SVG:
+  fig2_packing_fraction   packing fraction Phi against aspect ratio alpha, one curve per eta
+  fig3_contact_number     contact number Z against alpha
+  fig4a_chi_mu0           orientational order chi against alpha, for mu = 0
+  fig4b_chi_mu1000        chi against alpha, for mu = 1000
+  chi_vs_phi              chi against Phi for every case (colour: alpha)
+Error bars are standard errors over seeds. Line style and marker tell mu apart (mu = 0 dashed,
+open circles; mu = 1000 solid, filled squares), colour tells eta apart. Keys that the sweep did
+not vary (e.g. only one mu) are taken from a case's summary.json config. With several mu values
+other than 0 and 1000, fig4a shows the smallest and fig4b the largest (the title says which); a
+fig4 with no cases is not written. Spheres (alpha = 1) have no chi: they are left out of the chi
+figures. Uses Debian's /usr/bin/python3 (matplotlib with the Agg backend, numpy).
+Exit status: 0 on success, 2 on missing or malformed input.
+"""
+
+import csv
+import glob
+import json
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.cm  # noqa: E402
+import matplotlib.colors  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+
+ALPHA, MU, ETA, SEED = "particles.aspect_ratio", "contact.friction", "fluid.viscosity", "run.seed"
+FIGURES = ["packing_fraction", "contact_number", "contact_number_no_rattlers", "chi", "s2", "qzz",
+           "settled", "sim_time", "wall_seconds", "n_particles", "n_in_slab"]
+
+
+class InputError(Exception):
+    """Missing or malformed sweep output; the message names the file."""
+
+
+def read_csv(path):
+    if not os.path.isfile(path):
+        raise InputError(f"missing file '{path}' (run `sedpack sweep SWEEP.toml --collect` first)")
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        raise InputError(f"'{path}' has no rows")
+    return rows
+
+
+def number(text):
+    """A CSV field as a float; NaN for an empty field (null in summary.json)."""
+    if text is None or text == "":
+        return math.nan
+    try:
+        return float(text)
+    except ValueError as e:
+        raise InputError(f"not a number: '{text}'") from e
+
+
+def fixed_values(out):
+    """Values of alpha, mu and eta from a case's config, for the keys the sweep did not vary."""
+    key_path = {ALPHA: ("particles", "aspect_ratio"), MU: ("contact", "friction"),
+                ETA: ("fluid", "viscosity")}
+    for path in sorted(glob.glob(os.path.join(out, "*", "summary.json"))):
+        try:
+            with open(path) as f:
+                config = json.load(f)["config"]
+            return {k: float(config[a][b]) for k, (a, b) in key_path.items()}
+        except (OSError, KeyError, ValueError, TypeError):
+            continue
+    return {}
+
+
+class Sweep:
+    """The two tables with alpha, mu and eta always present (filled in when not swept)."""
+
+    def __init__(self, out):
+        self.mean = read_csv(os.path.join(out, "results_mean.csv"))
+        self.cases = read_csv(os.path.join(out, "results.csv"))
+        header = list(self.mean[0].keys())
+        self.swept = header[: header.index("n_seeds")]
+        fixed = fixed_values(out)
+        for table in (self.mean, self.cases):
+            for row in table:
+                for key in (ALPHA, MU, ETA):
+                    if key not in row:
+                        row[key] = fixed.get(key, math.nan)
+        # Other swept keys (domain.width, ...) split the curves too; they go into the labels.
+        self.extra = [k for k in self.swept if k not in (ALPHA, MU, ETA, SEED)]
+        self.mus = sorted({number(r[MU]) for r in self.mean})
+        self.etas = sorted({number(r[ETA]) for r in self.mean})
+
+    def curves(self, mu):
+        """{(eta, extras): rows sorted by alpha} for one friction coefficient."""
+        out = {}
+        for r in self.mean:
+            if number(r[MU]) != mu:
+                continue
+            key = (number(r[ETA]), tuple(r[k] for k in self.extra))
+            out.setdefault(key, []).append(r)
+        for rows in out.values():
+            rows.sort(key=lambda r: number(r[ALPHA]))
+        return dict(sorted(out.items()))
+
+
+def fmt(v):
+    return "?" if isinstance(v, float) and math.isnan(v) else f"{v:g}"
+
+
+def mu_style(mu, mus):
+    """mu = 0: dashed, open circles; mu = 1000: solid, filled squares; others: further styles."""
+    if mu == 0:
+        return {"linestyle": "--", "marker": "o", "fillstyle": "none"}
+    if mu == 1000:
+        return {"linestyle": "-", "marker": "s", "fillstyle": "full"}
+    others = [m for m in mus if m not in (0, 1000)]
+    extra = [("-.", "^"), (":", "D"), ("-", "v"), ("--", "P")]
+    ls, mk = extra[others.index(mu) % len(extra)]
+    return {"linestyle": ls, "marker": mk, "fillstyle": "full"}
+
+
+def eta_colour(eta, etas):
+    cmap = plt.get_cmap("viridis")
+    k = etas.index(eta) if eta in etas else 0
+    return cmap(0.0 if len(etas) < 2 else 0.9 * k / (len(etas) - 1))
+
+
+def save(fig, out, name):
+    """PNG and SVG, each written to a temporary file first and renamed (never half-written)."""
+    written = []
+    for ext in ("png", "svg"):
+        final = os.path.join(out, f"{name}.{ext}")
+        tmp = os.path.join(out, f".{name}.tmp.{os.getpid()}.{ext}")
+        fig.savefig(tmp, dpi=150, bbox_inches="tight")
+        os.replace(tmp, final)
+        written.append(final)
+    plt.close(fig)
+    return written
+
+
+def curve_label(sweep, eta, extras, mu=None):
+    parts = [f"η = {fmt(eta)} Pa s"]
+    if mu is not None:
+        parts.append(f"μ = {fmt(mu)}")
+    parts += [f"{k} = {v}" for k, v in zip(sweep.extra, extras)]
+    return ", ".join(parts)
+
+
+def plot_vs_alpha(sweep, figure, ylabel, mus, title):
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    drawn = 0
+    for mu in mus:
+        style = mu_style(mu, sweep.mus)
+        for (eta, extras), rows in sweep.curves(mu).items():
+            pts = [(number(r[ALPHA]), number(r[f"{figure}_mean"]), number(r[f"{figure}_sem"]))
+                   for r in rows]
+            pts = [p for p in pts if not math.isnan(p[1])]
+            if not pts:
+                continue
+            x, y, e = zip(*pts)
+            e = [0.0 if math.isnan(v) else v for v in e]
+            colour = eta_colour(eta, sweep.etas)
+            ax.errorbar(x, y, yerr=e, color=colour, capsize=3, markersize=6,
+                        label=curve_label(sweep, eta, extras, mu if len(mus) > 1 else None),
+                        **style)
+            drawn += 1
+    ax.set_xlabel("aspect ratio α = a/b")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    if drawn:
+        ax.legend(fontsize=8)
+    return fig, drawn
+
+
+def plot_chi_vs_phi(sweep):
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    markers = ["o", "s", "^", "D", "v", "P", "X", "*"]
+    pts = [r for r in sweep.cases
+           if not math.isnan(number(r["chi"])) and not math.isnan(number(r["packing_fraction"]))]
+    alphas = [number(r[ALPHA]) for r in pts]
+    lo, hi = (min(alphas), max(alphas)) if alphas else (0.0, 1.0)
+    if hi <= lo:
+        lo, hi = lo - 0.05, hi + 0.05
+    for r in pts:
+        eta, mu = number(r[ETA]), number(r[MU])
+        k = sweep.etas.index(eta) if eta in sweep.etas else 0
+        colour = plt.get_cmap("plasma")((number(r[ALPHA]) - lo) / (hi - lo) * 0.9)
+        ax.plot(number(r["packing_fraction"]), number(r["chi"]), linestyle="none",
+                marker=markers[k % len(markers)], markersize=7, color=colour,
+                fillstyle="none" if mu == 0 else "full")
+    if pts:
+        # Colours use 90 % of the map (its top end is too pale to read): the bar matches that.
+        sm = matplotlib.cm.ScalarMappable(
+            norm=matplotlib.colors.Normalize(lo, lo + (hi - lo) / 0.9), cmap="plasma")
+        fig.colorbar(sm, ax=ax, label="aspect ratio α")
+        handles = [Line2D([], [], linestyle="none", color="grey", marker=markers[k % len(markers)],
+                          label=f"η = {fmt(eta)} Pa s") for k, eta in enumerate(sweep.etas)]
+        for mu in sweep.mus:
+            handles.append(Line2D([], [], linestyle="none", color="grey", marker="o",
+                                  fillstyle="none" if mu == 0 else "full",
+                                  label=f"μ = {fmt(mu)}" + (" (open)" if mu == 0 else "")))
+        ax.legend(handles=handles, fontsize=8)
+    ax.set_xlabel("packing fraction Φ")
+    ax.set_ylabel("orientational order χ")
+    ax.set_title("order against looseness, every case (spheres left out)")
+    ax.grid(True, alpha=0.3)
+    return fig, len(pts)
+
+
+def main(argv):
+    if len(argv) != 2 or argv[1] in ("-h", "--help"):
+        print(__doc__.strip(), file=sys.stderr if len(argv) != 2 else sys.stdout)
+        return 0 if len(argv) == 2 else 2
+    out = argv[1]
+    try:
+        sweep = Sweep(out)
+    except InputError as e:
+        print(f"plot_sweep.py: {e}", file=sys.stderr)
+        return 2
+    written = []
+    fig, _ = plot_vs_alpha(sweep, "packing_fraction", "packing fraction Φ", sweep.mus,
+                           "Fig. 2: packing fraction against aspect ratio")
+    written += save(fig, out, "fig2_packing_fraction")
+    fig, _ = plot_vs_alpha(sweep, "contact_number", "contact number Z (contacts per grain)",
+                           sweep.mus, "Fig. 3: contact number against aspect ratio")
+    written += save(fig, out, "fig3_contact_number")
+    # Fig. 4a is mu = 0 and 4b mu = 1000 in the paper; otherwise the smallest / largest mu.
+    mus = sweep.mus
+    if len(mus) == 1:
+        panels = [("fig4b_chi_mu1000", mus[0])] if mus[0] == 1000 else [("fig4a_chi_mu0", mus[0])]
+    else:
+        panels = [("fig4a_chi_mu0", 0.0 if 0.0 in mus else mus[0]),
+                  ("fig4b_chi_mu1000", 1000.0 if 1000.0 in mus else mus[-1])]
+    for name, mu in panels:
+        fig, drawn = plot_vs_alpha(sweep, "chi", "orientational order χ = 1 − 3⟨cos²θ⟩", [mu],
+                                   f"Fig. 4{'a' if 'fig4a' in name else 'b'}: χ against aspect "
+                                   f"ratio, μ = {fmt(mu)}")
+        if drawn:
+            written += save(fig, out, name)
+        else:
+            plt.close(fig)
+            print(f"plot_sweep.py: {name}: no non-sphere cases with μ = {fmt(mu)}; not written",
+                  file=sys.stderr)
+    fig, n = plot_chi_vs_phi(sweep)
+    written += save(fig, out, "chi_vs_phi")
+    for w in written:
+        print(f"wrote {w}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
