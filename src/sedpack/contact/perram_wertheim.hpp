@@ -57,9 +57,9 @@ inline Vec3 solve_G(const OrientedSpheroid& A, const OrientedSpheroid& B, double
 /// Largest root t of  aa t^2 + 2 bb t + cc = 0 with bb >= 0, in a cancellation-free form.
 /// A negative discriminant (the line misses, only when not touching) is clamped to zero.
 inline double far_root(double aa, double bb, double cc) {
-  const double disc = std::sqrt(std::fmax(bb * bb - aa * cc, 0.0));
+  const double disc = std::sqrt(std::max(bb * bb - aa * cc, 0.0));
   const double den = bb + disc;
-  return den > 0.0 ? -cc / den : std::sqrt(std::fmax(-cc / aa, 0.0));
+  return den > 0.0 ? -cc / den : std::sqrt(std::max(-cc / aa, 0.0));
 }
 
 }  // namespace detail
@@ -80,7 +80,7 @@ inline PWContact perram_wertheim(const OrientedSpheroid& A, const OrientedSphero
   PWContact out;
   const Vec3 r = B.c - A.c;
   const double r2 = r.squaredNorm();
-  if (r2 <= 1e-24 * std::fmin(A.a2, B.a2)) {
+  if (r2 <= 1e-24 * std::min(A.a2, B.a2)) {
     // Coincident centres: S vanishes identically. Defined result: normal +z, PW point at the
     // centre.
     out.touching = true;
@@ -161,7 +161,7 @@ inline PWContact perram_wertheim(const OrientedSpheroid& A, const OrientedSphero
       if (std::fabs(step) < settings.step_tolerance) {
         // Converged. The test comes before the bracket test: a step below the rounding of
         // lambda leaves next == lo or hi, which must not count as leaving the bracket.
-        lam = std::fmin(std::fmax(next, lo), hi);
+        lam = std::min(std::max(next, lo), hi);
         break;
       }
       if (next > lo && next < hi) {

@@ -209,7 +209,7 @@ class Engine {
       const double ke = 0.5 * g_.mass[k] * g_.v[k].squaredNorm() +
                         0.5 * g_.angmom[k].dot(g_.angmom[k].cwiseQuotient(g_.inertia[k]));
       d.kinetic_energy += ke;
-      d.max_speed = std::fmax(d.max_speed, g_.v[k].norm());
+      d.max_speed = std::max(d.max_speed, g_.v[k].norm());
       if (is_settled(k, c)) ++d.settled;
     }
     d.max_overlap_ratio = max_overlap_ratio_;
@@ -318,7 +318,7 @@ class Engine {
         pair_torque_b_[p] = rb.cross(cf.on_b);
         pair_fn_[p] = cf.fn;
         pair_ft_[p] = cf.ft;
-        pair_overlap_[p] = pw.overlap / std::fmin(sa.a, sb.a);
+        pair_overlap_[p] = pw.overlap / std::min(sa.a, sb.a);
       }
       // ---- per-grain gather in fixed pair order, floor, body and fluid forces ----
 #pragma omp for schedule(static)
@@ -378,7 +378,7 @@ class Engine {
       }
     }
     double mo = 0.0;
-    for (std::int64_t p = 0; p < np; ++p) mo = std::fmax(mo, pair_overlap_[p]);
+    for (std::int64_t p = 0; p < np; ++p) mo = std::max(mo, pair_overlap_[p]);
     max_overlap_ratio_ = mo;
     if (!(mo <= s_.max_overlap_ratio)) {
       report_runaway();
@@ -400,9 +400,13 @@ class Engine {
       const Vec3 tb = g_.q[k].conjugate() * t_ext_[k];
       Vec3& L = g_.angmom[k];
       const Vec3& I = g_.inertia[k];
-      for (int c = 0; c < 3; ++c) {
-        const double rate = gamma_[k] / I[c];
-        L[c] += h * relax_factor(rate * h) * (tb[c] - rate * L[c]);
+      if (gamma_[k] > 0.0) {
+        for (int c = 0; c < 3; ++c) {
+          const double rate = gamma_[k] / I[c];
+          L[c] += h * relax_factor(rate * h) * (tb[c] - rate * L[c]);
+        }
+      } else {
+        L += h * tb;
       }
       g_.w[k] = g_.q[k] * L.cwiseQuotient(I);
     }
@@ -416,7 +420,7 @@ class Engine {
     Quat r(ch, 0.0, 0.0, 0.0);
     r.coeffs()[c] = sh;  // coeffs() = (x, y, z, w)
     q = q * r;
-    const double ct = std::cos(theta), st = std::sin(theta);
+    const double ct = ch * ch - sh * sh, st = 2.0 * sh * ch;  // double-angle: one sincos
     const int c1 = (c + 1) % 3, c2 = (c + 2) % 3;
     const double l1 = L[c1], l2 = L[c2];
     L[c1] = ct * l1 + st * l2;

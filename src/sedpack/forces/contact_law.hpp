@@ -51,7 +51,7 @@ struct LinearSpringDashpot {
     ContactForce out;
     const double vn_sep = vrel.dot(n);  // > 0 when separating
     const double cn = 2.0 * zeta * std::sqrt(meff * kn);
-    out.fn = std::fmax(kn * overlap - cn * vn_sep, 0.0);
+    out.fn = std::max(kn * overlap - cn * vn_sep, 0.0);
     const Vec3 vt = vrel - vn_sep * n;
     // Rotate the spring onto the current tangent plane, keeping its length.
     const double len2 = spring.squaredNorm();
