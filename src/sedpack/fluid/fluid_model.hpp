@@ -3,7 +3,8 @@
 // buoyancy) and half the vorticity, and receives back the drag each grain feels (two-way
 // coupling). Models are compile-time policies (the FluidModelPolicy concept): the engine is
 // instantiated once per run for the chosen model. To add a model, write a class with these
-// three members and dispatch to it in engine/run.cpp.
+// three members, save its state in Engine::archive, and dispatch to it in engine/factory.cpp
+// and engine/run.cpp (see ARCHITECTURE.md).
 #pragma once
 
 #include <concepts>

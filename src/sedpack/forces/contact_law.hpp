@@ -1,7 +1,7 @@
 // Contact force laws. A law is a compile-time policy chosen once per run (see the ContactLaw
 // concept): the engine's pair loop is instantiated for it, so there is no virtual call per
 // contact. To add a law (Hertz-Mindlin, say), write a struct with the same `evaluate` and
-// instantiate the engine with it in engine/simulation.cpp.
+// instantiate the engine with it in engine/factory.{hpp,cpp} (and the run driver, run.cpp).
 #pragma once
 
 #include <cmath>

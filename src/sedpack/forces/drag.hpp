@@ -54,7 +54,7 @@ struct DragShape {
   return 0.5 * area * (viscous + mixed + inertial);
 }
 
-/// (1 - exp(-x)) / x, = 1 at x = 0: the exact factor for a linear-drag kick (see integrate/).
+/// (1 - exp(-x)) / x, = 1 at x = 0: the exact factor for a linear-drag kick (Engine::kick in engine/engine.hpp).
 [[nodiscard]] inline double relax_factor(double x) {
   return x > 1e-8 ? -std::expm1(-x) / x : 1.0 - 0.5 * x;
 }
