@@ -3,11 +3,17 @@
 //
 // Exit codes: 0 success, 1 internal error, 2 bad input (config, CSV, command line),
 // 3 the simulation failed (non-finite state, runaway overlap), 130 interrupted (Ctrl-C).
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <cerrno>
 #include <csignal>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -32,7 +38,9 @@ namespace {
 // The one piece of process-wide state: set by the SIGINT handler, polled by the run loop.
 std::atomic<bool> g_stop{false};
 
-extern "C" void on_sigint(int /*sig*/) { g_stop.store(true); }
+extern "C" void on_sigint(int /*sig*/) {
+  g_stop.store(true);
+}
 
 /// The config for a saved state: --config if given, else config.toml beside the CSV, else the
 /// defaults (with a warning: the box width matters for the periodic images).
@@ -53,6 +61,13 @@ int cmd_run(const std::string& config, const std::string& out, const std::string
   opt.stop = &g_stop;
   RunResult r;
   if (!resume.empty()) {
+    // The checkpoint holds the config; a second one would be silently ignored.
+    if (!config.empty()) {
+      throw ConfigError(fmt::format(
+          "sedpack run: give CONFIG.toml or --resume DIR, not both (the run in {} keeps the "
+          "config it was started with; change run.* and output.* keys with --set)",
+          resume));
+    }
     r = resume_simulation(resume, sets, opt);
     opt.out_dir = resume;
   } else {
@@ -75,8 +90,9 @@ int cmd_analyze(const std::string& csv, const std::string& config, std::string o
                 const std::vector<std::string>& sets, bool quiet) {
   const Config cfg = config_for_state(csv, config, sets);
   if (out.empty()) out = (fs::path(csv).parent_path() / "analysis").string();
-  fs::create_directories(out);
+  // Read before creating anything: a malformed CSV leaves no output folder behind.
   const Grains g = read_particles_csv(csv, cfg.particles.density);
+  fs::create_directories(out);
   const PeriodicXY box{cfg.domain.width, cfg.domain.width};
   const ContactList contacts = find_contacts(g, box, cfg.contact.normal_stiffness);
   const AnalysisResult a = analyze_packing(g, contacts, box, cfg.analysis);
@@ -92,12 +108,72 @@ int cmd_analyze(const std::string& csv, const std::string& config, std::string o
       return v ? fmt::format("{:.4f}", *v) : std::string("null");
     };
     std::cout << fmt::format(
-        "Phi = {:.4f}  Z = {:.3f} (no rattlers {:.3f})  chi = {}  S2 = {}  slab [{:.4f}, {:.4f}] m, "
+        "Phi = {:.4f}  Z = {:.3f} (no rattlers {:.3f})  chi = {}  S2 = {}  slab [{:.4f}, {:.4f}] "
+        "m, "
         "{} grains in slab; written to {}\n",
-        a.packing_fraction, a.contact_number, a.contact_number_no_rattlers, show(a.chi),
-        show(a.s2), a.slab[0], a.slab[1], a.n_in_slab, out);
+        a.packing_fraction, a.contact_number, a.contact_number_no_rattlers, show(a.chi), show(a.s2),
+        a.slab[0], a.slab[1], a.n_in_slab, out);
   }
   return 0;
+}
+
+/// scripts/plot_run.py of the source tree this binary was built from: the binary lives in
+/// BUILD/bin/sedpack and the build folder sits in the source root (build/, build-*), so the
+/// script is ../../scripts/plot_run.py from the executable. Empty when not found.
+fs::path find_plot_script() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return {};
+  const fs::path candidate =
+      exe.parent_path().parent_path().parent_path() / "scripts" / "plot_run.py";
+  if (fs::is_regular_file(candidate, ec)) return candidate;
+#ifdef SEDPACK_SOURCE_DIR
+  // Only when the build defines it for this target (an installed binary has no source tree).
+  const fs::path configured = fs::path(SEDPACK_SOURCE_DIR) / "scripts" / "plot_run.py";
+  if (fs::is_regular_file(configured, ec)) return configured;
+#endif
+  return {};
+}
+
+/// The profile and histogram plots (matplotlib, Debian's /usr/bin/python3: the one that has it).
+/// The PNG pictures are already written; a missing interpreter or a failing script is a warning.
+void run_plot_script(const std::string& dir, bool quiet) {
+  const char* python = "/usr/bin/python3";
+  const fs::path script = find_plot_script();
+  if (script.empty() || ::access(python, X_OK) != 0) {
+    if (!quiet) {
+      std::cerr << "warning: plots skipped ("
+                << (script.empty() ? "scripts/plot_run.py not found "
+                                     "beside the build"
+                                   : "no /usr/bin/python3")
+                << ")\n";
+    }
+    return;
+  }
+  std::cout.flush();
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  // --quiet: the script's "wrote ..." line goes too; its errors still reach stderr.
+  if (quiet) posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  std::string a0 = python, a1 = script.string(), a2 = dir;
+  char* argv[] = {a0.data(), a1.data(), a2.data(), nullptr};
+  pid_t pid = 0;
+  const int err = posix_spawn(&pid, python, &actions, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&actions);
+  int status = 0;
+  if (err != 0) {
+    std::cerr << "warning: plots skipped: cannot start " << python << ": " << std::strerror(err)
+              << "\n";
+    return;
+  }
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    std::cerr << "warning: " << script.string() << " failed ("
+              << (WIFEXITED(status) ? fmt::format("exit code {}", WEXITSTATUS(status))
+                                    : std::string("killed by a signal"))
+              << "): the profile and histogram plots are missing\n";
+  }
 }
 
 int cmd_render(const std::string& dir, const std::string& config, int width, int height,
@@ -119,6 +195,7 @@ int cmd_render(const std::string& dir, const std::string& config, int width, int
   if (!quiet) {
     for (const auto& f : files) std::cout << "wrote " << f.string() << "\n";
   }
+  run_plot_script(dir, quiet);
   return 0;
 }
 
@@ -174,7 +251,8 @@ int main(int argc, char** argv) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
   } catch (const SimulationError& e) {
-    std::cerr << "simulation failed: " << e.what() << " (the last checkpoint is kept)\n";
+    // The message names the grain, the step and what checkpoint is left (engine/run.cpp).
+    std::cerr << "simulation failed: " << e.what() << "\n";
     return 3;
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";

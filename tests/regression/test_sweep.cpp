@@ -235,10 +235,10 @@ TEST_F(Sweep, RerunSkipsFinishedCases) {
 }
 
 TEST_F(Sweep, ResumesAfterBeingKilledMidway) {
-  // Longer cases (~1 s) checkpointing every 20 ms of wall time, so that the kill lands inside
+  // Longer cases (~0.5 s) checkpointing every 20 ms of wall time, so that the kill lands inside
   // the second case after it has written a checkpoint.
   const fs::path root = scratch("killed");
-  const fs::path sweep = write_sweep(root, 60000, "\"run.checkpoint_interval\" = 0.02\n");
+  const fs::path sweep = write_sweep(root, 30000, "\"run.checkpoint_interval\" = 0.02\n");
   const fs::path out = root / "out";
   SweepOptions o = options(sweep, out);
   o.jobs = 1;
@@ -334,6 +334,7 @@ TEST_F(Sweep, RefusesACaseFolderHoldingAnotherConfig) {
   // Same cases, but 4000 steps: the reference results must not be reused as if they matched.
   const fs::path root = scratch("stale");
   const fs::path sweep = write_sweep(root, 4000);
+  fs::create_directories(root / "out" / kDirs[2]);
   fs::copy(ref_out() / kDirs[2], root / "out" / kDirs[2], fs::copy_options::recursive);
   try {
     run_sweep(options(sweep, root / "out"));

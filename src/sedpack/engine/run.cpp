@@ -32,10 +32,14 @@ constexpr char kMagic[] = "SEDPACK-CHECKPOINT-1";
 
 const char* reason_name(StopReason r) {
   switch (r) {
-    case StopReason::Settled: return "settled";
-    case StopReason::MaxTime: return "max_time";
-    case StopReason::MaxSteps: return "max_steps";
-    case StopReason::Interrupted: return "interrupted";
+    case StopReason::Settled:
+      return "settled";
+    case StopReason::MaxTime:
+      return "max_time";
+    case StopReason::MaxSteps:
+      return "max_steps";
+    case StopReason::Interrupted:
+      return "interrupted";
   }
   return "unknown";
 }
@@ -72,7 +76,10 @@ void write_checkpoint(const fs::path& dir, const Config& cfg, DriverState ds, do
 class Driver {
  public:
   Driver(Config cfg, QuiescentEngine engine, DriverState ds, RunOptions opt, bool resumed)
-      : cfg_(std::move(cfg)), e_(std::move(engine)), ds_(ds), opt_(std::move(opt)),
+      : cfg_(std::move(cfg)),
+        e_(std::move(engine)),
+        ds_(ds),
+        opt_(std::move(opt)),
         resumed_(resumed) {
     if (!opt_.log) {
       opt_.log = [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); };
@@ -87,7 +94,8 @@ class Driver {
       return std::max<std::int64_t>(1, std::llround(interval / dt));
     };
     const std::int64_t n_series = per(cfg_.output.series_interval);
-    const std::int64_t n_frame = cfg_.output.frame_interval > 0 ? per(cfg_.output.frame_interval) : 0;
+    const std::int64_t n_frame =
+        cfg_.output.frame_interval > 0 ? per(cfg_.output.frame_interval) : 0;
     const SettleCriterion crit{cfg_.run.settle_force_ratio, cfg_.run.settle_torque_ratio,
                                cfg_.run.settle_speed};
     SeriesWriter series(dir / "series.csv",
@@ -102,6 +110,11 @@ class Driver {
     }
     const auto t0 = Clock::now();
     auto last_ckpt = t0, last_progress = t0;
+    if (resumed_) {
+      // The checkpoint this session started from is on disk until the next one replaces it.
+      ckpt_step_ = e_.steps();
+      ckpt_time_ = e_.time();
+    }
     const std::int64_t steps0 = e_.steps();
     const double time0 = e_.time();
     StopReason reason = StopReason::MaxTime;
@@ -118,7 +131,17 @@ class Driver {
         reason = StopReason::MaxTime;
         break;
       }
-      e_.step();
+      try {
+        e_.step();
+      } catch (const SimulationError& ex) {
+        // The engine names the grain and the step; add what is left to continue from.
+        throw SimulationError(fmt::format(
+            "{}; {}", ex.what(),
+            ckpt_step_ >= 0
+                ? fmt::format("the last good checkpoint (step {}, t = {:.6g} s) is kept in {}",
+                              ckpt_step_, ckpt_time_, (dir / kCheckpointFile).string())
+                : std::string("no checkpoint had been written yet")));
+      }
       const std::int64_t s = e_.steps();
       if (s % n_series == 0) {
         const StepDiagnostics d = e_.diagnostics(crit);
@@ -137,6 +160,8 @@ class Driver {
         if (seconds(now - last_ckpt) >= cfg_.run.checkpoint_interval) {
           write_checkpoint(dir, cfg_, ds_, ds_.wall_before + seconds(now - t0), e_);
           last_ckpt = now;
+          ckpt_step_ = e_.steps();
+          ckpt_time_ = e_.time();
         }
         if (!opt_.quiet && seconds(now - last_progress) >= (tty_ ? 1.0 : 30.0)) {
           progress(seconds(now - t0), e_.steps() - steps0, e_.time() - time0);
@@ -157,9 +182,10 @@ class Driver {
     r.wall_seconds = wall;
     r.n_grains = static_cast<std::int64_t>(e_.grains().size());
     if (reason == StopReason::Interrupted) {
-      opt_.log(fmt::format("interrupted at t = {:.4g} s: checkpoint written; continue with "
-                           "`sedpack run --resume {}`",
-                           e_.time(), dir.string()));
+      opt_.log(
+          fmt::format("interrupted at t = {:.6g} s (step {}): checkpoint written; continue "
+                      "with `sedpack run --resume {}`",
+                      e_.time(), e_.steps(), dir.string()));
       return r;
     }
     write_outputs(r, frames);
@@ -181,8 +207,8 @@ class Driver {
   }
 
   void progress(double wall, std::int64_t steps, double simulated) {
-    const double rate = wall > 0 ? static_cast<double>(n_mobile_) * static_cast<double>(steps) / wall
-                                 : 0.0;
+    const double rate =
+        wall > 0 ? static_cast<double>(n_mobile_) * static_cast<double>(steps) / wall : 0.0;
     const double remaining = cfg_.run.max_time - e_.time();
     const double eta = simulated > 0 ? remaining / simulated * wall : 0.0;
     const std::string line = fmt::format(
@@ -201,8 +227,14 @@ class Driver {
     const fs::path& dir = opt_.out_dir;
     const Grains& g = e_.grains();
     const PeriodicXY box = e_.settings().box;
+    // contacts.csv is the engine's own network (with the real fn and ft). The analysis uses the
+    // geometric network of the saved state instead, found by the same call `sedpack analyze`
+    // makes, so that analysing particles.csv later reproduces this summary exactly (the engine's
+    // list comes from its own pair list and overlap evaluation, which need not agree with the
+    // analysis's contact finder on borderline pairs).
     const ContactList contacts = e_.contact_network();
-    const AnalysisResult a = analyze_packing(g, contacts, box, cfg_.analysis);
+    const ContactList geometric = find_contacts(g, box, cfg_.contact.normal_stiffness);
+    const AnalysisResult a = analyze_packing(g, geometric, box, cfg_.analysis);
     write_particles_csv(g, dir / "particles.csv");
     write_contacts_csv(g, contacts, dir / "contacts.csv");
     write_profile_csv(a, dir / "profile.csv");
@@ -232,6 +264,8 @@ class Driver {
   bool printed_progress_ = false;
   std::int64_t n_mobile_ = 0;
   std::int64_t settled_now_ = 0;
+  std::int64_t ckpt_step_ = -1;  ///< step of the checkpoint now on disk for this run, -1: none
+  double ckpt_time_ = 0.0;
 };
 
 void set_threads(const Config& cfg) {
@@ -242,10 +276,12 @@ void set_threads(const Config& cfg) {
 
 RunResult run_simulation(const Config& cfg, const RunOptions& options) {
   set_threads(cfg);
-  fs::create_directories(options.out_dir);
   auto log = options.log ? options.log
                          : [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); };
+  // The initial state first: a malformed particles.initial CSV or a column too small for the
+  // grains is an input error, and a rejected run must leave no output folder behind.
   Grains g = make_initial_state(cfg);
+  fs::create_directories(options.out_dir);
   DriverState ds;
   const TimeStepInfo ts = auto_time_step(g, cfg.contact, cfg.run.steps_per_collision);
   ds.contact_time = ts.contact_time;
@@ -255,17 +291,19 @@ RunResult run_simulation(const Config& cfg, const RunOptions& options) {
     ds.dt = 1e-5;
   }
   if (cfg.run.time_step > 0 && ts.contact_time > 0 && cfg.run.time_step > ts.contact_time / 10) {
-    log(fmt::format("warning: run.time_step = {:.3g} s is more than t_c/10 = {:.3g} s "
+    log(
+        fmt::format("warning: run.time_step = {:.3g} s is more than t_c/10 = {:.3g} s "
                     "(contact time {:.3g} s): contacts will be poorly resolved",
                     cfg.run.time_step, ts.contact_time / 10, ts.contact_time));
   }
   write_file_atomically(options.out_dir / "config.toml",
                         [&](std::ostream& os) { os << config_to_toml(cfg); });
   if (!options.quiet) {
-    log(fmt::format("sedpack run: {} grains ({} fixed), dt = {:.3g} s (t_c = {:.3g} s), {} threads, "
-                    "output in {}",
-                    g.size(), std::count(g.fixed.begin(), g.fixed.end(), 1), ds.dt,
-                    ds.contact_time, omp_get_max_threads(), options.out_dir.string()));
+    log(fmt::format(
+        "sedpack run: {} grains ({} fixed), dt = {:.3g} s (t_c = {:.3g} s), {} threads, "
+        "output in {}",
+        g.size(), std::count(g.fixed.begin(), g.fixed.end(), 1), ds.dt, ds.contact_time,
+        omp_get_max_threads(), options.out_dir.string()));
   }
   Driver d(cfg, make_quiescent_engine(cfg, std::move(g), ds.dt), ds, options, false);
   return d.run();
@@ -286,14 +324,20 @@ RunResult resume_simulation(const fs::path& dir, const std::vector<std::string>&
     throw ConfigError(fmt::format("cannot resume from '{}': {}", file.string(), ex.what()));
   }
   Config cfg = parse_config(toml, file.string() + " (embedded config)", dir);
-  static const char* kAllowed[] = {"run.max_time", "run.max_steps", "run.threads",
-                                   "run.checkpoint_interval", "run.settle_force_ratio",
-                                   "run.settle_torque_ratio", "run.settle_speed",
-                                   "run.settle_time", "output."};
+  static const char* kAllowed[] = {"run.max_time",
+                                   "run.max_steps",
+                                   "run.threads",
+                                   "run.checkpoint_interval",
+                                   "run.settle_force_ratio",
+                                   "run.settle_torque_ratio",
+                                   "run.settle_speed",
+                                   "run.settle_time",
+                                   "output."};
   for (const auto& o : overrides) {
     const std::string key = o.substr(0, o.find('='));
     bool ok = false;
-    for (const char* a : kAllowed) ok = ok || key == a || (a[std::strlen(a) - 1] == '.' && key.rfind(a, 0) == 0);
+    for (const char* a : kAllowed)
+      ok = ok || key == a || (a[std::strlen(a) - 1] == '.' && key.rfind(a, 0) == 0);
     if (!ok) {
       throw ConfigError(fmt::format(
           "--set {}: cannot be changed on resume (it would change the physics of the run); "
@@ -314,7 +358,8 @@ RunResult resume_simulation(const fs::path& dir, const std::vector<std::string>&
   e.archive(ar);
   options.out_dir = dir;
   if (!options.quiet) {
-    (options.log ? options.log : [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); })(
+    (options.log ? options.log
+                 : [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); })(
         fmt::format("sedpack run --resume: continuing {} from t = {:.6g} s (step {})", dir.string(),
                     e.time(), e.steps()));
   }

@@ -1,0 +1,219 @@
+// `sedpack run` and `sedpack analyze` end to end (SPEC section 5, issues 3 and 4): the output
+// files and their headers, bitwise resume and thread determinism through the command line,
+// analyze reproducing a run's own summary, fixed grains, and a failing run's diagnostic.
+#include <gtest/gtest.h>
+
+#include <regex>
+
+#include "cli_harness.hpp"
+
+namespace sedpack::regression {
+namespace {
+
+/// Runs `sedpack run CFG --out DIR --quiet [--set ...]` and expects success.
+void run_ok(const TempDir& tmp, const fs::path& cfg, const fs::path& out,
+            const std::vector<std::string>& sets = {}) {
+  std::vector<std::string> args{"run", cfg.string(), "--out", out.string(), "--quiet"};
+  for (const auto& s : sets) {
+    args.push_back("--set");
+    args.push_back(s);
+  }
+  const Outcome r = sedpack(tmp, args);
+  ASSERT_EQ(r.code, 0) << r.err;
+}
+
+/// The largest value of series.csv column `name`.
+double series_max(const fs::path& series, const std::string& name) {
+  const auto rows = lines_of(series);
+  std::vector<std::string> header;
+  std::stringstream hs(rows.at(0));
+  for (std::string c; std::getline(hs, c, ',');) header.push_back(c);
+  const auto col = std::find(header.begin(), header.end(), name) - header.begin();
+  double best = -INFINITY;
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    std::stringstream ss(rows[r]);
+    std::string c;
+    for (long k = 0; k <= col; ++k) std::getline(ss, c, ',');
+    best = std::max(best, std::stod(c));
+  }
+  return best;
+}
+
+TEST(CliRun, WritesEveryOutputWithTheSpecHeadersAndSummaryKeys) {
+  TempDir tmp;
+  const fs::path cfg = tmp / "tiny.toml";
+  // 1000 steps with a frame every 2e-4 s: the initial frame, the periodic ones, the final one.
+  write_text(cfg, tiny_config() + run_section(1000) + "[output]\nframe_interval = 2e-4\n");
+  const fs::path out = tmp / "run";
+  run_ok(tmp, cfg, out);
+
+  const auto j = read_json(out / "summary.json");
+  for (const char* key :
+       {"packing_fraction", "contact_number", "contact_number_no_rattlers", "chi", "s2", "qzz",
+        "bed_bottom", "bed_top", "slab", "n_particles", "n_in_slab", "settled", "sim_time", "steps",
+        "time_step", "wall_seconds", "threads", "config"}) {
+    EXPECT_TRUE(j.contains(key)) << "summary.json lacks " << key;
+  }
+  EXPECT_EQ(j["steps"].get<long>(), 1000);
+  EXPECT_EQ(j["n_particles"].get<long>(), 30);
+  EXPECT_EQ(j["threads"].get<int>(), 1);
+  EXPECT_FALSE(j["settled"].get<bool>());
+  EXPECT_EQ(j["slab"].size(), 2u);
+  // sim_time is a sum of 1000 steps: 1000 dt up to rounding
+  EXPECT_NEAR(j["sim_time"].get<double>(), 1000 * j["time_step"].get<double>(),
+              1e-12 * j["sim_time"].get<double>());
+  EXPECT_EQ(j["config"]["run"]["max_steps"].get<long>(), 1000);
+  EXPECT_EQ(j["config"]["domain"]["width"].get<double>(), 0.015);
+
+  EXPECT_EQ(first_line(out / "particles.csv"), "id,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,a,b,fixed");
+  EXPECT_EQ(first_line(out / "contacts.csv"), "i,j,xc,yc,zc,nx,ny,nz,overlap,fn,ft");
+  EXPECT_EQ(first_line(out / "profile.csv"), "z_lo,z_hi,phi,n_centres,contact_number,chi");
+  EXPECT_EQ(
+      first_line(out / "series.csv"),
+      "t,kinetic_energy,max_speed,contacts,settled_grains,max_overlap_ratio,pair_list_builds");
+  // Every grain, base layer included, one row each.
+  const long n_total = j["n_grains_total"].get<long>();
+  EXPECT_GT(n_total, 30);
+  EXPECT_EQ(static_cast<long>(lines_of(out / "particles.csv").size()), n_total + 1);
+  EXPECT_EQ(first_line(out / "packing.xyz"), std::to_string(n_total));
+  EXPECT_TRUE(fs::is_regular_file(out / "checkpoint.bin"));
+  EXPECT_TRUE(fs::is_regular_file(out / "config.toml"));
+
+  // frames.pvd lists frames/*.vtu, each present, and nothing else is in frames/.
+  const std::string pvd = slurp(out / "frames.pvd");
+  const std::regex file_attr("file=\"([^\"]+)\"");
+  std::size_t listed = 0;
+  for (auto it = std::sregex_iterator(pvd.begin(), pvd.end(), file_attr);
+       it != std::sregex_iterator(); ++it) {
+    const std::string f = (*it)[1];
+    EXPECT_EQ(f.rfind("frames/", 0), 0u) << f;
+    EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
+    ++listed;
+  }
+  const double t_end = j["sim_time"].get<double>();
+  // frames at t = 0, 2e-4, 4e-4, ... up to t_end, and the final state
+  EXPECT_GE(listed, static_cast<std::size_t>(t_end / 2e-4));
+  std::size_t on_disk = 0;
+  for (const auto& e : fs::directory_iterator(out / "frames"))
+    on_disk += e.path().extension() == ".vtu";
+  EXPECT_EQ(on_disk, listed);
+}
+
+// Issue 3 item 6: `--resume` continues bit for bit. 2N steps in one go equal N steps, then a
+// resume to 2N: the final state (written with round-trip precision) and the time series agree
+// as text. The lattice start makes the grains collide, so the checkpoint must carry the
+// tangential spring history, the pair list and the driver state for this to hold.
+TEST(CliRun, ResumeEqualsAnUninterruptedRunBitwise) {
+  TempDir tmp;
+  const double width = lattice_csv(tmp / "lattice.csv", 5, 2, 11);
+  const fs::path cfg = tmp / "lattice.toml";
+  const long n = 1500;
+  write_text(cfg, lattice_config(tmp / "lattice.csv", width, 2 * n));
+  run_ok(tmp, cfg, tmp / "whole");
+  run_ok(tmp, cfg, tmp / "split", {"run.max_steps=" + std::to_string(n)});
+  const Outcome r = sedpack(tmp, {"run", "--resume", (tmp / "split").string(), "--quiet", "--set",
+                                  "run.max_steps=" + std::to_string(2 * n)});
+  ASSERT_EQ(r.code, 0) << r.err;
+
+  EXPECT_EQ(read_json(tmp / "split" / "summary.json")["steps"].get<long>(), 2 * n);
+  EXPECT_GT(series_max(tmp / "whole" / "series.csv", "contacts"), 100)
+      << "the grains never collided";
+  EXPECT_EQ(slurp(tmp / "whole" / "particles.csv"), slurp(tmp / "split" / "particles.csv"));
+  EXPECT_EQ(slurp(tmp / "whole" / "series.csv"), slurp(tmp / "split" / "series.csv"));
+  EXPECT_EQ(slurp(tmp / "whole" / "contacts.csv"), slurp(tmp / "split" / "contacts.csv"));
+}
+
+// Issue 3 item 7: 1 and 2 threads give bitwise identical results. 300 grains (the engine shares
+// the work between threads from 256 grains on) colliding on the floor for 300 steps.
+TEST(CliRun, OneAndTwoThreadsAgreeBitwise) {
+  TempDir tmp;
+  const double width = lattice_csv(tmp / "lattice.csv", 10, 3, 5);
+  const fs::path cfg = tmp / "lattice.toml";
+  write_text(cfg, lattice_config(tmp / "lattice.csv", width, 300));
+  run_ok(tmp, cfg, tmp / "t1", {"run.threads=1"});
+  run_ok(tmp, cfg, tmp / "t2", {"run.threads=2"});
+  EXPECT_EQ(read_json(tmp / "t2" / "summary.json")["threads"].get<int>(), 2);
+  EXPECT_GT(series_max(tmp / "t1" / "series.csv", "contacts"), 600) << "too few contacts to test";
+  EXPECT_EQ(slurp(tmp / "t1" / "particles.csv"), slurp(tmp / "t2" / "particles.csv"));
+  EXPECT_EQ(slurp(tmp / "t1" / "series.csv"), slurp(tmp / "t2" / "series.csv"));
+  EXPECT_EQ(slurp(tmp / "t1" / "contacts.csv"), slurp(tmp / "t2" / "contacts.csv"));
+}
+
+// Issue 4 tests: `analyze` on a run's particles.csv reproduces the run's own summary exactly
+// (same state read back bit for bit, same contact finder, same analysis).
+TEST(CliRun, AnalyzeReproducesTheRunSummaryExactly) {
+  TempDir tmp;
+  const double width = lattice_csv(tmp / "lattice.csv", 5, 3, 23);
+  const fs::path cfg = tmp / "lattice.toml";
+  write_text(cfg, lattice_config(tmp / "lattice.csv", width, 3000) +
+                      "[analysis]\nslab_thickness = 0.005\n");
+  run_ok(tmp, cfg, tmp / "run");
+  const Outcome r = sedpack(tmp, {"analyze", (tmp / "run" / "particles.csv").string(), "--out",
+                                  (tmp / "again").string(), "--quiet"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto run = read_json(tmp / "run" / "summary.json");
+  const auto again = read_json(tmp / "again" / "summary.json");
+  ASSERT_TRUE(run["contact_number"].is_number());
+  EXPECT_GT(run["contact_number"].get<double>(), 0.5) << "a packing without contacts tests little";
+  for (const char* key :
+       {"packing_fraction", "contact_number", "contact_number_no_rattlers", "chi", "s2", "qzz",
+        "bed_bottom", "bed_top", "slab", "n_in_slab", "n_particles"}) {
+    EXPECT_EQ(run[key], again[key]) << key << ": run " << run[key] << ", analyze " << again[key];
+  }
+  EXPECT_EQ(slurp(tmp / "run" / "profile.csv"), slurp(tmp / "again" / "profile.csv"));
+}
+
+// A two-grain initial state: a fixed grain and a mobile one dropped onto it. The mobile grain
+// hits it (contacts appear in the series), and the fixed grain's position and orientation come
+// out exactly as given, with zero velocity and spin.
+TEST(CliRun, FixedGrainOfAnInitialCsvStaysExactlyInPlace) {
+  TempDir tmp;
+  const fs::path csv = tmp / "two.csv";
+  // b = 2 mm, a = 1.2 mm. The fixed grain lies on its side (q = (1,1,1,1)/2, exactly unit, a
+  // 120 degree turn about (1,1,1) that takes the long body z axis to x), its top at z = 4.5 mm;
+  // the mobile one stands upright 0.1 mm above it, falling at 0.1 m/s.
+  write_text(csv,
+             "id,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,a,b,fixed\n"
+             "7,0.0061,0.0072,0.0033,0.5,0.5,0.5,0.5,0,0,0,0,0,0,0.0012,0.002,1\n"
+             "8,0.0063,0.0072,0.0066,1,0,0,0,0,0,-0.1,0,0,0,0.0012,0.002,0\n");
+  const fs::path cfg = tmp / "two.toml";
+  write_text(cfg,
+             "[domain]\nwidth = 0.015\nheight = 0.02\nbase = \"floor\"\n[particles]\ninitial = \"" +
+                 csv.string() + "\"\n" + run_section(4000) + "[output]\nseries_interval = 2e-5\n");
+  run_ok(tmp, cfg, tmp / "run");
+  EXPECT_GT(series_max(tmp / "run" / "series.csv", "contacts"), 0) << "the grains never touched";
+
+  const auto in = lines_of(csv), out = lines_of(tmp / "run" / "particles.csv");
+  ASSERT_EQ(out.size(), 3u);
+  const auto fields = [](const std::string& line) {
+    std::vector<double> v;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) v.push_back(std::strtod(c.c_str(), nullptr));
+    return v;
+  };
+  const auto before = fields(in[1]), after = fields(out[1]);
+  ASSERT_EQ(after.size(), 17u);
+  EXPECT_EQ(after[0], 7);
+  for (int c = 1; c <= 7; ++c) EXPECT_EQ(after[c], before[c]) << "column " << c;  // x..qz
+  for (int c = 8; c <= 13; ++c) EXPECT_EQ(after[c], 0.0) << "column " << c;       // v, w
+  EXPECT_EQ(after[16], 1);
+  // and the mobile grain did move
+  EXPECT_NE(fields(out[2])[3], fields(in[2])[3]);
+}
+
+// Issue 3 item 6: a blown-up run stops with exit code 3 and names the grain and the step. A time
+// step of 1 ms (twenty times the contact time) makes the first collision run away.
+TEST(CliRun, UnstableRunFailsWithExitCode3NamingGrainAndStep) {
+  TempDir tmp;
+  const fs::path cfg = tmp / "tiny.toml";
+  write_text(cfg, tiny_config() + run_section(100000));
+  const fs::path out = tmp / "run";
+  const Outcome r = sedpack(
+      tmp, {"run", cfg.string(), "--out", out.string(), "--quiet", "--set", "run.time_step=1e-3"});
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_TRUE(std::regex_search(r.err, std::regex("grains? id [0-9]+.* at step [0-9]+"))) << r.err;
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+}
+
+}  // namespace
+}  // namespace sedpack::regression
