@@ -250,13 +250,14 @@ inline double lattice_csv(const fs::path& path, int nx, int nz, unsigned seed) {
   return nx * sx;
 }
 
-/// A config that starts from `csv` on the bare floor in a box of `width`.
+/// A config that starts from `csv` on the bare floor in a box of `width`, with a fixed time step
+/// of 2 us (t_c / 27 for these grains; "auto" would give t_c / 20).
 inline std::string lattice_config(const fs::path& csv, double width, long steps, int threads = 1) {
   std::ostringstream os;
   os.precision(17);
   os << "[domain]\nwidth = " << width << "\nheight = 0.05\nbase = \"floor\"\n"
      << "[particles]\ninitial = \"" << csv.string() << "\"\n"
-     << run_section(steps, threads) << "[output]\nseries_interval = 2e-5\n";
+     << run_section(steps, threads) << "time_step = 2e-6\n[output]\nseries_interval = 2e-5\n";
   return os.str();
 }
 

@@ -108,7 +108,9 @@ TEST(CliRun, ResumeEqualsAnUninterruptedRunBitwise) {
   const double width = lattice_csv(tmp / "lattice.csv", 5, 2, 11);
   const fs::path cfg = tmp / "lattice.toml";
   const long n = 1500;
-  write_text(cfg, lattice_config(tmp / "lattice.csv", width, 2 * n));
+  // a frame every 400 steps of 2 us (and one at the end): the split point is not a frame
+  write_text(cfg, lattice_config(tmp / "lattice.csv", width, 2 * n) +
+                      "frame_interval = " + std::string("8e-4") + "\n");
   run_ok(tmp, cfg, tmp / "whole");
   run_ok(tmp, cfg, tmp / "split", {"run.max_steps=" + std::to_string(n)});
   const Outcome r = sedpack(tmp, {"run", "--resume", (tmp / "split").string(), "--quiet", "--set",
@@ -121,6 +123,20 @@ TEST(CliRun, ResumeEqualsAnUninterruptedRunBitwise) {
   EXPECT_EQ(slurp(tmp / "whole" / "particles.csv"), slurp(tmp / "split" / "particles.csv"));
   EXPECT_EQ(slurp(tmp / "whole" / "series.csv"), slurp(tmp / "split" / "series.csv"));
   EXPECT_EQ(slurp(tmp / "whole" / "contacts.csv"), slurp(tmp / "split" / "contacts.csv"));
+  // The frame series too: same .pvd, same .vtu files (none left over from the first session).
+  EXPECT_EQ(slurp(tmp / "whole" / "frames.pvd"), slurp(tmp / "split" / "frames.pvd"));
+  std::vector<std::string> whole_frames, split_frames;
+  for (const auto& e : fs::directory_iterator(tmp / "whole" / "frames")) {
+    whole_frames.push_back(e.path().filename().string());
+    EXPECT_EQ(slurp(e.path()), slurp(tmp / "split" / "frames" / e.path().filename())) << e.path();
+  }
+  for (const auto& e : fs::directory_iterator(tmp / "split" / "frames")) {
+    split_frames.push_back(e.path().filename().string());
+  }
+  std::sort(whole_frames.begin(), whole_frames.end());
+  std::sort(split_frames.begin(), split_frames.end());
+  EXPECT_EQ(whole_frames, split_frames);
+  EXPECT_EQ(whole_frames.size(), 2 * n / 400 + 2);  // t = 0, every 400 steps, the final state
 }
 
 // Issue 3 item 7: 1 and 2 threads give bitwise identical results. 300 grains (the engine shares

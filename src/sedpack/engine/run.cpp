@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -102,7 +103,13 @@ class Driver {
                         {"t", "kinetic_energy", "max_speed", "contacts", "settled_grains",
                          "max_overlap_ratio", "pair_list_builds"},
                         resumed_, e_.time());
-    FrameWriter frames(dir, resumed_, e_.time());
+    // On resume, frames after the checkpoint are dropped. So is the one at the checkpoint itself
+    // unless it is a regular frame (step a multiple of the frame period): the end-of-session
+    // frame of a run stopped at max_steps or max_time is not one, and keeping it would give the
+    // resumed run one frame more than an uninterrupted run.
+    const bool regular_frame_at_start = n_frame > 0 && e_.steps() % n_frame == 0;
+    FrameWriter frames(dir, resumed_,
+                       regular_frame_at_start ? e_.time() : std::nextafter(e_.time(), -HUGE_VAL));
     if (!resumed_) {
       e_.refresh_forces();
       emit_series(series, e_.diagnostics(crit));
