@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include "sedpack/contact/perram_wertheim.hpp"
 #include "sedpack/io/particles_csv.hpp"
@@ -39,6 +40,13 @@ void SequentialPlacer::insert(std::size_t index) {
 
 bool SequentialPlacer::try_add(std::int64_t id, const Spheroid& shape, double density,
                                const Vec3& pos, const Quat& ori, bool fixed) {
+  if (!fits(shape, pos, ori)) return false;
+  g_.add(id, shape, density, box_.wrap(pos), ori, fixed);
+  insert(g_.size() - 1);
+  return true;
+}
+
+bool SequentialPlacer::fits(const Spheroid& shape, const Vec3& pos, const Quat& ori) const {
   const Vec3 p = box_.wrap(pos);
   const OrientedSpheroid A(shape, p, long_axis(ori));
   const int ix = static_cast<int>(p.x() / (box_.lx / nx_));
@@ -62,8 +70,6 @@ bool SequentialPlacer::try_add(std::int64_t id, const Spheroid& shape, double de
       }
     }
   }
-  g_.add(id, shape, density, p, ori, fixed);
-  insert(g_.size() - 1);
   return true;
 }
 
@@ -71,21 +77,53 @@ BaseLayerInfo add_base_layer(Grains& g, SequentialPlacer& placer, const Spheroid
                              double density, const PeriodicXY& box, Rng& rng,
                              int saturation_failures) {
   BaseLayerInfo info;
-  int failures = 0;
   double footprint = 0.0;
-  while (failures < saturation_failures) {
-    const Quat q = rng.rotation();
+  const auto add = [&](const Vec3& pos, const Quat& q) {
+    if (!placer.try_add(static_cast<std::int64_t>(g.size()), shape, density, pos, q, true)) {
+      return false;
+    }
     const Vec3 u = long_axis(q);
-    const double h = shape.half_height(u);
-    const Vec3 pos(rng.uniform(0.0, box.lx), rng.uniform(0.0, box.ly),
-                   h + rng.uniform(0.0, 0.5 * shape.a));
-    if (placer.try_add(static_cast<std::int64_t>(g.size()), shape, density, pos, q, true)) {
-      failures = 0;
-      ++info.count;
-      info.top = std::max(info.top, pos.z() + h);
-      footprint += shape.projected_area(u, Vec3::UnitZ());
-    } else {
-      ++failures;
+    ++info.count;
+    info.top = std::max(info.top, pos.z() + shape.half_height(u));
+    footprint += shape.projected_area(u, Vec3::UnitZ());
+    return true;
+  };
+  // 1. Orientation-first random sequential addition: draw a uniform orientation, then try many
+  //    positions for it. (Drawing a new orientation at every attempt would favour upright grains,
+  //    whose footprint is smallest, and bias the layer's orientations.)
+  constexpr int kPositionsPerOrientation = 400;
+  int failures = 0;
+  while (failures < saturation_failures / 40 + 1) {
+    const Quat q = rng.rotation();
+    const double h = shape.half_height(long_axis(q));
+    bool placed = false;
+    for (int t = 0; t < kPositionsPerOrientation && !placed; ++t) {
+      placed = add(Vec3(rng.uniform(0.0, box.lx), rng.uniform(0.0, box.ly),
+                        h + rng.uniform(0.0, 0.5 * shape.a)),
+                   q);
+    }
+    failures = placed ? 0 : failures + 1;
+  }
+  // 2. Close the holes: wherever an upright grain slightly narrower than a real one (radius
+  //    0.8 a) could still stand on the floor, a grain could slip through. Put one there, at the
+  //    lowest height where it fits (resting partly on its neighbours): a random orientation if
+  //    one fits, else upright.
+  const int nx = std::max(1, static_cast<int>(std::ceil(box.lx / (0.25 * shape.a))));
+  const int ny = std::max(1, static_cast<int>(std::ceil(box.ly / (0.25 * shape.a))));
+  const Quat upright = Quat::Identity();
+  const Spheroid narrow{0.8 * shape.a, shape.b};
+  for (int ix = 0; ix < nx; ++ix) {
+    for (int iy = 0; iy < ny; ++iy) {
+      const double px = (ix + 0.5) * box.lx / nx, py = (iy + 0.5) * box.ly / ny;
+      if (!placer.fits(narrow, Vec3(px, py, narrow.b), upright)) continue;
+      bool placed = false;
+      for (int level = 0; level <= 16 && !placed; ++level) {
+        const double lift = level * 0.125 * shape.a;  // bottom from 0 up to 2a above the floor
+        for (int t = 0; t < 16 && !placed; ++t) {
+          const Quat q = t < 15 ? rng.rotation() : upright;
+          placed = add(Vec3(px, py, shape.half_height(long_axis(q)) + lift), q);
+        }
+      }
     }
   }
   info.coverage = footprint / (box.lx * box.ly);

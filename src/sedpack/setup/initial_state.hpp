@@ -25,6 +25,8 @@ class SequentialPlacer {
   /// True (and the grain is added) when a grain of `shape` at (pos, ori) overlaps nothing.
   bool try_add(std::int64_t id, const Spheroid& shape, double density, const Vec3& pos,
                const Quat& ori, bool fixed);
+  /// True when a grain of `shape` at (pos, ori) would overlap nothing.
+  [[nodiscard]] bool fits(const Spheroid& shape, const Vec3& pos, const Quat& ori) const;
 
  private:
   [[nodiscard]] std::int64_t key(int ix, int iy, int iz) const;
@@ -44,9 +46,11 @@ struct BaseLayerInfo {
 };
 
 /// The fixed base (domain.base = "random_layer"): grains at random positions and uniformly random
-/// orientations, each with its lowest point between the floor and a/2 above it, added by random
-/// sequential addition until `saturation_failures` consecutive attempts fail (a saturated,
-/// disordered layer; the floor plane stays a contact surface as a safeguard).
+/// orientations, each with its lowest point between the floor and a/2 above it, added by
+/// orientation-first random sequential addition to saturation (`saturation_failures` / 40
+/// orientations in a row that fit nowhere in 400 tries); then every place (on a grid of a/2)
+/// where an upright grain, the narrowest way through, could still reach the floor gets a grain.
+/// The floor plane stays a contact surface as a safeguard.
 BaseLayerInfo add_base_layer(Grains& g, SequentialPlacer& placer, const Spheroid& shape,
                              double density, const PeriodicXY& box, Rng& rng,
                              int saturation_failures = 4000);
