@@ -1035,8 +1035,9 @@ int run_sweep(const SweepOptions& opt) {
   } else if (!opt.quiet) {
     say(
         fmt::format("sweep: shard {}/{} finished; when every shard is done, `sedpack sweep {} "
-                    "--collect` writes the tables and figures",
-                    opt.shard_index, opt.shard_count, plan.sweep_file.string()));
+                    "{}--collect` writes the tables and figures",
+                    opt.shard_index, opt.shard_count, plan.sweep_file.string(),
+                    opt.out ? fmt::format("--out {} ", opt.out->string()) : std::string()));
   }
   if (failed) {
     say(fmt::format("sweep: {} case{} failed:", failed, failed > 1 ? "s" : ""));
