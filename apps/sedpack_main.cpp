@@ -38,8 +38,12 @@ namespace {
 // The one piece of process-wide state: set by the SIGINT handler, polled by the run loop.
 std::atomic<bool> g_stop{false};
 
+// The first Ctrl-C asks the run to stop at the end of its step and write a checkpoint; the
+// handler then restores the default action, so a second Ctrl-C ends the program at once (the
+// checkpoint on disk stays valid: it is only ever replaced by an atomic rename).
 extern "C" void on_sigint(int /*sig*/) {
   g_stop.store(true);
+  std::signal(SIGINT, SIG_DFL);
 }
 
 /// The config for a saved state: --config if given, else config.toml beside the CSV, else the

@@ -117,6 +117,9 @@ class Child {
         ::dup2(o, 1);
         ::dup2(e, 2);
       }
+      // Idle OpenMP threads sleep instead of spinning: on a loaded 2-core machine spinning
+      // threads of one child starve the others (results do not depend on it).
+      ::setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
       ::execv(argv[0], argv.data());
       ::_exit(127);
     }

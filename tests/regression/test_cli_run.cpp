@@ -101,8 +101,8 @@ TEST(CliRun, WritesEveryOutputWithTheSpecHeadersAndSummaryKeys) {
 
 // Issue 3 item 6: `--resume` continues bit for bit. 2N steps in one go equal N steps, then a
 // resume to 2N: the final state (written with round-trip precision) and the time series agree
-// as text. The lattice start makes the grains collide, so the checkpoint must carry the
-// tangential spring history, the pair list and the driver state for this to hold.
+// as text. In the compressed lattice every grain is in contact from the start, so the checkpoint
+// must carry the tangential spring history, the pair list and the driver state for this to hold.
 TEST(CliRun, ResumeEqualsAnUninterruptedRunBitwise) {
   TempDir tmp;
   const double width = lattice_csv(tmp / "lattice.csv", 5, 2, 11);
@@ -140,7 +140,8 @@ TEST(CliRun, ResumeEqualsAnUninterruptedRunBitwise) {
 }
 
 // Issue 3 item 7: 1 and 2 threads give bitwise identical results. 300 grains (the engine shares
-// the work between threads from 256 grains on) colliding on the floor for 300 steps.
+// the work between threads from 256 grains on) in a compressed lattice on the floor: ~900
+// contacts from the first step on, 300 steps.
 TEST(CliRun, OneAndTwoThreadsAgreeBitwise) {
   TempDir tmp;
   const double width = lattice_csv(tmp / "lattice.csv", 10, 3, 5);

@@ -216,8 +216,13 @@ class Driver {
   void progress(double wall, std::int64_t steps, double simulated) {
     const double rate =
         wall > 0 ? static_cast<double>(n_mobile_) * static_cast<double>(steps) / wall : 0.0;
-    const double remaining = cfg_.run.max_time - e_.time();
-    const double eta = simulated > 0 ? remaining / simulated * wall : 0.0;
+    // An upper bound: the run ends at max_time or max_steps, whichever comes first (or earlier,
+    // when it settles).
+    double eta = simulated > 0 ? (cfg_.run.max_time - e_.time()) / simulated * wall : 0.0;
+    if (cfg_.run.max_steps > 0 && steps > 0) {
+      eta = std::min(eta, static_cast<double>(cfg_.run.max_steps - e_.steps()) /
+                              static_cast<double>(steps) * wall);
+    }
     const std::string line = fmt::format(
         "t = {:.4f} s of max {:.4g} s | settled {}/{} | {:.3g} grain-steps/s | ETA <= {:.0f} s",
         e_.time(), cfg_.run.max_time, settled_now_, n_mobile_, rate, eta);
