@@ -99,6 +99,31 @@ TEST(CliRun, WritesEveryOutputWithTheSpecHeadersAndSummaryKeys) {
   EXPECT_EQ(on_disk, listed);
 }
 
+// A fresh run into the folder of an earlier, longer run with more frames keeps nothing of it: a
+// failure of the second run must not leave the first one's results looking like its own.
+TEST(CliRun, FreshRunReplacesAnEarlierRunInTheSameFolder) {
+  TempDir tmp;
+  const fs::path cfg = tmp / "tiny.toml";
+  write_text(cfg, tiny_config() + run_section(1000) + "[output]\nframe_interval = 2e-4\n");
+  const fs::path out = tmp / "run";
+  run_ok(tmp, cfg, out);
+  const std::size_t frames_before = lines_of(out / "frames.pvd").size();
+  run_ok(tmp, cfg, out, {"run.max_steps=50"});  // 50 dt < 2e-4 s: no periodic frame
+  std::size_t on_disk = 0;
+  for (const auto& e : fs::directory_iterator(out / "frames"))
+    on_disk += e.path().extension() == ".vtu";
+  EXPECT_EQ(on_disk, 2u);  // t = 0 and the final state
+  EXPECT_LT(lines_of(out / "frames.pvd").size(), frames_before);
+  EXPECT_EQ(read_json(out / "summary.json")["steps"].get<long>(), 50);
+  // and a failing rerun leaves no summary behind
+  const Outcome r = sedpack(tmp, {"run", cfg.string(), "--out", out.string(), "-q", "--set",
+                                  "run.time_step=1e-3", "--set", "run.max_steps=100000"});
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+  EXPECT_FALSE(fs::exists(out / "particles.csv"));
+  EXPECT_FALSE(fs::exists(out / "checkpoint.bin"));
+}
+
 // Issue 3 item 6: `--resume` continues bit for bit. 2N steps in one go equal N steps, then a
 // resume to 2N: the final state (written with round-trip precision) and the time series agree
 // as text. In the compressed lattice every grain is in contact from the start, so the checkpoint

@@ -280,6 +280,24 @@ class Driver {
   double ckpt_time_ = 0.0;
 };
 
+/// A fresh run into a folder that holds an earlier run: its results go first. Otherwise a run
+/// that fails or is interrupted would leave the old summary.json and particles.csv looking like
+/// its own, `--resume` could pick up the old checkpoint, and frames.pvd would share frames/ with
+/// the old run's surplus frames.
+void remove_previous_outputs(const fs::path& dir) {
+  std::error_code ec;
+  for (const char* name : {"summary.json", "particles.csv", "contacts.csv", "profile.csv",
+                           "series.csv", "packing.xyz", "frames.pvd", kCheckpointFile}) {
+    fs::remove(dir / name, ec);
+  }
+  if (fs::is_directory(dir / "frames", ec)) {
+    for (const auto& e : fs::directory_iterator(dir / "frames", ec)) {
+      const std::string name = e.path().filename().string();
+      if (name.rfind("frame_", 0) == 0 && e.path().extension() == ".vtu") fs::remove(e.path(), ec);
+    }
+  }
+}
+
 void set_threads(const Config& cfg) {
   omp_set_num_threads(cfg.run.threads > 0 ? cfg.run.threads : omp_get_num_procs());
 }
@@ -294,6 +312,7 @@ RunResult run_simulation(const Config& cfg, const RunOptions& options) {
   // grains is an input error, and a rejected run must leave no output folder behind.
   Grains g = make_initial_state(cfg);
   fs::create_directories(options.out_dir);
+  remove_previous_outputs(options.out_dir);
   DriverState ds;
   const TimeStepInfo ts = auto_time_step(g, cfg.contact, cfg.run.steps_per_collision);
   ds.contact_time = ts.contact_time;
