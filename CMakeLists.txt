@@ -52,6 +52,8 @@ target_compile_definitions(sedpack_core PUBLIC EIGEN_NO_DEBUG)
 
 add_executable(sedpack apps/sedpack_main.cpp)
 target_link_libraries(sedpack PRIVATE sedpack_core CLI11::CLI11)
+# Fallback location of scripts/plot_*.py when the binary is not in build/bin of the source tree.
+target_compile_definitions(sedpack PRIVATE SEDPACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(sedpack PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 if(SEDPACK_BUILD_TESTS)

@@ -29,6 +29,7 @@
 #include "sedpack/io/particles_csv.hpp"
 #include "sedpack/render/render.hpp"
 #include "sedpack/setup/initial_state.hpp"
+#include "sedpack/sweep/sweep.hpp"
 
 namespace fs = std::filesystem;
 using namespace sedpack;
@@ -239,11 +240,33 @@ int main(int argc, char** argv) {
   render->add_option("--height", height, "Image height in pixels")->capture_default_str();
   render->add_flag("-q,--quiet", quiet, "No file list");
 
+  SweepOptions sweep_opt;
+  std::string sweep_file, sweep_out, shard;
+  auto* sweep = app.add_subcommand(
+      "sweep", "Run a grid of cases over alpha, mu, eta, seeds..., then the tables and figures "
+               "(docs/SWEEP.md)");
+  sweep->add_option("sweep_file", sweep_file, "Sweep file (TOML)")->required();
+  sweep->add_option("-o,--out", sweep_out, "Output folder (default: the sweep file's `out`)");
+  sweep->add_option("-j,--jobs", sweep_opt.jobs, "Cases run at once (0 = number of cores)")
+      ->capture_default_str();
+  sweep->add_option("--shard", shard, "i/n: run only the cases with index % n == i");
+  sweep->add_flag("--collect", sweep_opt.collect,
+                  "No runs: merge every case's summary.json into the tables and figures");
+  sweep->add_flag("-q,--quiet", quiet, "No progress lines");
+
   CLI11_PARSE(app, argc, argv);
   std::signal(SIGINT, on_sigint);
   try {
     if (*run) return cmd_run(config, out, resume, sets, quiet);
     if (*analyze) return cmd_analyze(csv, config, analyze_out, sets, quiet);
+    if (*sweep) {
+      sweep_opt.sweep_file = sweep_file;
+      if (!sweep_out.empty()) sweep_opt.out = sweep_out;
+      if (!shard.empty()) std::tie(sweep_opt.shard_index, sweep_opt.shard_count) = parse_shard(shard);
+      sweep_opt.quiet = quiet;
+      sweep_opt.stop = &g_stop;  // sedpack_binary left empty: the sweep uses /proc/self/exe
+      return run_sweep(sweep_opt);
+    }
     if (*render) return cmd_render(render_dir, render_config, width, height, quiet);
   } catch (const ConfigError& e) {
     std::cerr << "error: " << e.what() << "\n";
