@@ -243,8 +243,9 @@ int main(int argc, char** argv) {
   SweepOptions sweep_opt;
   std::string sweep_file, sweep_out, shard;
   auto* sweep = app.add_subcommand(
-      "sweep", "Run a grid of cases over alpha, mu, eta, seeds..., then the tables and figures "
-               "(docs/SWEEP.md)");
+      "sweep",
+      "Run a grid of cases over alpha, mu, eta, seeds..., then the tables and figures "
+      "(docs/SWEEP.md)");
   sweep->add_option("sweep_file", sweep_file, "Sweep file (TOML)")->required();
   sweep->add_option("-o,--out", sweep_out, "Output folder (default: the sweep file's `out`)");
   sweep->add_option("-j,--jobs", sweep_opt.jobs, "Cases run at once (0 = number of cores)")
@@ -262,7 +263,8 @@ int main(int argc, char** argv) {
     if (*sweep) {
       sweep_opt.sweep_file = sweep_file;
       if (!sweep_out.empty()) sweep_opt.out = sweep_out;
-      if (!shard.empty()) std::tie(sweep_opt.shard_index, sweep_opt.shard_count) = parse_shard(shard);
+      if (!shard.empty())
+        std::tie(sweep_opt.shard_index, sweep_opt.shard_count) = parse_shard(shard);
       sweep_opt.quiet = quiet;
       sweep_opt.stop = &g_stop;  // sedpack_binary left empty: the sweep uses /proc/self/exe
       return run_sweep(sweep_opt);

@@ -20,7 +20,9 @@ inline Config isolated_config() {
 }
 
 /// The sphere or spheroid of the paper's volume (r_v = 2 mm) with aspect ratio alpha.
-inline Spheroid paper_grain(double alpha) { return Spheroid::from_equivalent_radius(2e-3, alpha); }
+inline Spheroid paper_grain(double alpha) {
+  return Spheroid::from_equivalent_radius(2e-3, alpha);
+}
 
 inline double auto_dt(const Grains& g, const Config& c) {
   return auto_time_step(g, c.contact, c.run.steps_per_collision).dt;

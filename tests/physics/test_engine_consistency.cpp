@@ -103,15 +103,18 @@ TEST(EngineForces, MatchDirectAllPairsEvaluation) {
       ++touching;
       const Vec3 ra = pw.point - A.c, rb = pw.point - B.c;
       const Vec3 vrel = (g.v[b] + g.w[b].cross(rb)) - (g.v[a] + g.w[a].cross(ra));
-      const double ima = g.fixed[a] ? 0.0 : 1.0 / g.mass[a], imb = g.fixed[b] ? 0.0 : 1.0 / g.mass[b];
+      const double ima = g.fixed[a] ? 0.0 : 1.0 / g.mass[a],
+                   imb = g.fixed[b] ? 0.0 : 1.0 / g.mass[b];
       Vec3 spring = Vec3::Zero();
-      const ContactForce cf = law.evaluate(pw.normal, pw.overlap, vrel, 1.0 / (ima + imb), dt, spring);
+      const ContactForce cf =
+          law.evaluate(pw.normal, pw.overlap, vrel, 1.0 / (ima + imb), dt, spring);
       F[a] -= cf.on_b;
       F[b] += cf.on_b;
       T[a] += ra.cross(-cf.on_b);
       T[b] += rb.cross(cf.on_b);
     }
-    const FloorContact fc = floor_contact(OrientedSpheroid(g.shape[a], g.x[a], long_axis(g.q[a])), 0.0);
+    const FloorContact fc =
+        floor_contact(OrientedSpheroid(g.shape[a], g.x[a], long_axis(g.q[a])), 0.0);
     if (fc.touching && !g.fixed[a]) {
       const Vec3 r = fc.point - g.x[a];
       Vec3 spring = Vec3::Zero();
@@ -173,6 +176,7 @@ TEST(Determinism, OneAndTwoThreadsGiveBitwiseIdenticalStates) {
   // and the run did something: grains moved.
   const Grains start = random_cloud(600, 0.03, 0.05, 5, 0.05);
   double moved = 0.0;
-  for (std::size_t k = 0; k < start.size(); ++k) moved = std::max(moved, (one.v[k] - start.v[k]).norm());
+  for (std::size_t k = 0; k < start.size(); ++k)
+    moved = std::max(moved, (one.v[k] - start.v[k]).norm());
   EXPECT_GT(moved, 1e-3);
 }

@@ -109,7 +109,7 @@ TEST(RigidRotation, TorqueFreeAsymmetricTopConservesEnergyAndAngularMomentum) {
   g.inertia[0] = Vec3(1.0, 2.0, 3.0) * i0;  // asymmetric top: I1 < I2 < I3
   // Close to rotation about the unstable middle axis: the hardest case (tumbling).
   g.angmom[0] = Vec3(0.05, 1.0, 0.05) * (2.0 * i0 * 50.0);  // ~50 rad/s
-  const double dt = 1e-4;  // ~ 1/200 of a rotation period
+  const double dt = 1e-4;                                   // ~ 1/200 of a rotation period
   auto e = make_quiescent_engine(c, g, dt);
   const auto energy = [&] {
     const Vec3& L = e.grains().angmom[0];
@@ -123,7 +123,8 @@ TEST(RigidRotation, TorqueFreeAsymmetricTopConservesEnergyAndAngularMomentum) {
   for (int k = 0; k < n; ++k) {
     e.step();
     const double err = std::fabs(energy() - e0) / e0;
-    (k < n / 2 ? max_err_first : max_err_second) = std::fmax(k < n / 2 ? max_err_first : max_err_second, err);
+    (k < n / 2 ? max_err_first : max_err_second) =
+        std::fmax(k < n / 2 ? max_err_first : max_err_second, err);
   }
   // Angular momentum in the lab frame is conserved by each sub-rotation to rounding.
   EXPECT_LT((lab_L() - l0).norm() / l0.norm(), 1e-10);

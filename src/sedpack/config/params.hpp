@@ -15,60 +15,69 @@ enum class FluidModel { Quiescent, Stokes };
 enum class DragArea { Projected, Equivalent };
 
 struct DomainParams {
-  double width = 0.1;    ///< [m] periodic width and depth of the box (x and y)  `domain.width`
-  double height = 0.8;   ///< [m] height of the initial fill region             `domain.height`
+  double width = 0.1;   ///< [m] periodic width and depth of the box (x and y)  `domain.width`
+  double height = 0.8;  ///< [m] height of the initial fill region             `domain.height`
   BaseKind base = BaseKind::RandomLayer;  ///< `domain.base`: "random_layer" | "floor"
 };
 
 struct ParticleParams {
-  std::int64_t count = 9000;       ///< number of mobile grains            `particles.count`
-  double equivalent_radius = 2e-3;  ///< [m] radius of the equal-volume sphere `particles.equivalent_radius`
+  std::int64_t count = 9000;  ///< number of mobile grains            `particles.count`
+  double equivalent_radius =
+      2e-3;  ///< [m] radius of the equal-volume sphere `particles.equivalent_radius`
   double aspect_ratio = 0.6;       ///< a/b in (0, 1]                       `particles.aspect_ratio`
   double density = 2700.0;         ///< [kg/m^3]                            `particles.density`
   std::string initial = "random";  ///< "random" or a CSV path             `particles.initial`
 };
 
 struct ContactParams {
-  double normal_stiffness = 1e5;   ///< [N/m] k_n                           `contact.normal_stiffness`
-  double restitution = 0.5;        ///< e in (0, 1]                          `contact.restitution`
-  double friction = 1000.0;        ///< Coulomb mu >= 0                      `contact.friction`
-  double tangential_stiffness_ratio = 2.0 / 7.0;  ///< k_t / k_n           `contact.tangential_stiffness_ratio`
+  double normal_stiffness = 1e5;  ///< [N/m] k_n `contact.normal_stiffness`
+  double restitution = 0.5;       ///< e in (0, 1]                          `contact.restitution`
+  double friction = 1000.0;       ///< Coulomb mu >= 0                      `contact.friction`
+  double tangential_stiffness_ratio =
+      2.0 / 7.0;  ///< k_t / k_n           `contact.tangential_stiffness_ratio`
 };
 
 struct FluidParams {
   FluidModel model = FluidModel::Quiescent;  ///< `fluid.model`: "quiescent" | "stokes"
-  double density = 1000.0;   ///< [kg/m^3] 0 = dry grains                 `fluid.density`
-  double viscosity = 0.1;    ///< [Pa s]                                  `fluid.viscosity`
-  double gravity = 9.81;     ///< [m/s^2] along -z; 0 = no gravity        `fluid.gravity`
+  double density = 1000.0;  ///< [kg/m^3] 0 = dry grains                 `fluid.density`
+  double viscosity = 0.1;   ///< [Pa s]                                  `fluid.viscosity`
+  double gravity = 9.81;    ///< [m/s^2] along -z; 0 = no gravity        `fluid.gravity`
   DragArea drag_area = DragArea::Projected;  ///< `fluid.drag_area`: "projected" | "equivalent"
 };
 
 struct RunParams {
-  std::uint64_t seed = 1;          ///< random seed                          `run.seed`
-  double max_time = 60.0;          ///< [s] simulated-time limit            `run.max_time`
-  std::int64_t max_steps = 0;      ///< step limit, 0 = none                `run.max_steps`
-  double time_step = 0.0;          ///< [s] 0 = "auto"                      `run.time_step`
-  int steps_per_collision = 20;    ///< N in dt = t_c / N for "auto"        `run.steps_per_collision`
-  int threads = 0;                 ///< OpenMP threads, 0 = all cores       `run.threads`
-  double skin = 0.2;               ///< Verlet skin as a fraction of r_v     `run.skin`
+  std::uint64_t seed = 1;        ///< random seed                          `run.seed`
+  double max_time = 60.0;        ///< [s] simulated-time limit            `run.max_time`
+  std::int64_t max_steps = 0;    ///< step limit, 0 = none                `run.max_steps`
+  double time_step = 0.0;        ///< [s] 0 = "auto"                      `run.time_step`
+  int steps_per_collision = 20;  ///< N in dt = t_c / N for "auto"        `run.steps_per_collision`
+  int threads = 0;               ///< OpenMP threads, 0 = all cores       `run.threads`
+  double skin = 0.2;             ///< Verlet skin as a fraction of r_v     `run.skin`
   // Static-packing criterion (SPEC 1, "End state"): every mobile grain at once, for settle_time.
-  double settle_force_ratio = 5e-2;  ///< |net F| / buoyant weight below this  `run.settle_force_ratio`
-  double settle_torque_ratio = 5e-2; ///< |net torque| / (buoyant weight * r_v)  `run.settle_torque_ratio`
-  double settle_speed = 1e-3;      ///< [m/s] max |v| (and |w| r_v) below this `run.settle_speed`
-  double settle_time = 0.05;       ///< [s] how long the criterion must hold `run.settle_time`
-  double checkpoint_interval = 60.0;  ///< [s of wall time] between checkpoints `run.checkpoint_interval`
+  double settle_force_ratio =
+      5e-2;  ///< |net F| / buoyant weight below this  `run.settle_force_ratio`
+  double settle_torque_ratio =
+      5e-2;                    ///< |net torque| / (buoyant weight * r_v)  `run.settle_torque_ratio`
+  double settle_speed = 1e-3;  ///< [m/s] max |v| (and |w| r_v) below this `run.settle_speed`
+  double settle_time = 0.05;   ///< [s] how long the criterion must hold `run.settle_time`
+  double checkpoint_interval =
+      60.0;  ///< [s of wall time] between checkpoints `run.checkpoint_interval`
 };
 
 struct AnalysisParams {
-  double slab_thickness = 0.01;  ///< [m] delta                             `analysis.slab_thickness`
+  double slab_thickness = 0.01;               ///< [m] delta `analysis.slab_thickness`
   std::optional<std::array<double, 2>> slab;  ///< [m] explicit [z_lo, z_hi]  `analysis.slab`
-  double profile_bin = 2.5e-4;   ///< [m] bin height of the solid-fraction profile `analysis.profile_bin`
-  int rattler_contacts = 2;      ///< grains with fewer contacts are rattlers `analysis.rattler_contacts`
+  double profile_bin =
+      2.5e-4;  ///< [m] bin height of the solid-fraction profile `analysis.profile_bin`
+  int rattler_contacts =
+      2;  ///< grains with fewer contacts are rattlers `analysis.rattler_contacts`
 };
 
 struct OutputParams {
-  double frame_interval = 0.0;   ///< [s simulated] between VTK frames, 0 = final frame only `output.frame_interval`
-  double series_interval = 1e-3; ///< [s simulated] between series.csv rows  `output.series_interval`
+  double frame_interval =
+      0.0;  ///< [s simulated] between VTK frames, 0 = final frame only `output.frame_interval`
+  double series_interval =
+      1e-3;  ///< [s simulated] between series.csv rows  `output.series_interval`
 };
 
 /// The fully resolved configuration of one run.

@@ -27,7 +27,11 @@ class ArchiveWriter {
     if constexpr (std::is_same_v<T, std::string>) {
       (*this)(static_cast<std::uint64_t>(v.size()));
       os_.write(v.data(), static_cast<std::streamsize>(v.size()));
-    } else if constexpr (requires { v.data(); v.size(); typename T::value_type; }) {
+    } else if constexpr (requires {
+                           v.data();
+                           v.size();
+                           typename T::value_type;
+                         }) {
       (*this)(static_cast<std::uint64_t>(v.size()));
       os_.write(reinterpret_cast<const char*>(v.data()),
                 static_cast<std::streamsize>(v.size() * sizeof(typename T::value_type)));
@@ -51,7 +55,12 @@ class ArchiveReader {
       check_size(n);
       v.resize(n);
       is_.read(v.data(), static_cast<std::streamsize>(n));
-    } else if constexpr (requires { v.data(); v.size(); v.resize(0); typename T::value_type; }) {
+    } else if constexpr (requires {
+                           v.data();
+                           v.size();
+                           v.resize(0);
+                           typename T::value_type;
+                         }) {
       std::uint64_t n = 0;
       (*this)(n);
       check_size(n * sizeof(typename T::value_type));

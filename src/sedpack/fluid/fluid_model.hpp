@@ -23,9 +23,9 @@ struct FluidSample {
 template <class F>
 concept FluidModelPolicy = requires(F f, const F cf, const Grains& g, std::size_t k, const Vec3& v,
                                     double dt) {
-  { f.begin_step(g, dt) };                          // update the fluid from the grains
+  {f.begin_step(g, dt)};                             // update the fluid from the grains
   { cf.sample(k, v) } -> std::same_as<FluidSample>;  // fluid state at grain k, position v
-  { f.deposit(k, v) };                               // drag on grain k (reaction goes to the fluid)
+  {f.deposit(k, v)};                                 // drag on grain k (reaction goes to the fluid)
 };
 
 /// Fluid at rest with hydrostatic pressure: u = 0, grad p = rho_f g (g the gravity vector,

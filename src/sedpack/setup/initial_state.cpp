@@ -33,7 +33,8 @@ void SequentialPlacer::insert(std::size_t index) {
   const auto pos = static_cast<std::size_t>(it - bucket_keys_.begin());
   if (it == bucket_keys_.end() || *it != k) {
     bucket_keys_.insert(it, k);
-    buckets_.insert(buckets_.begin() + static_cast<std::ptrdiff_t>(pos), std::vector<std::int64_t>());
+    buckets_.insert(buckets_.begin() + static_cast<std::ptrdiff_t>(pos),
+                    std::vector<std::int64_t>());
   }
   buckets_[pos].push_back(static_cast<std::int64_t>(index));
 }

@@ -13,13 +13,14 @@ namespace sedpack {
 
 struct Grains {
   // --- hot: integrated every step ---
-  std::vector<Vec3> x;      ///< centre [m]; x and y wrapped into the periodic box
-  std::vector<Quat> q;      ///< orientation, unit quaternion body -> lab
-  std::vector<Vec3> v;      ///< velocity [m/s]
-  std::vector<Vec3> w;      ///< angular velocity, lab frame [rad/s] (derived from angmom)
-  std::vector<Vec3> angmom; ///< angular momentum in the body frame [kg m^2/s]: the integrated state
+  std::vector<Vec3> x;  ///< centre [m]; x and y wrapped into the periodic box
+  std::vector<Quat> q;  ///< orientation, unit quaternion body -> lab
+  std::vector<Vec3> v;  ///< velocity [m/s]
+  std::vector<Vec3> w;  ///< angular velocity, lab frame [rad/s] (derived from angmom)
+  std::vector<Vec3>
+      angmom;               ///< angular momentum in the body frame [kg m^2/s]: the integrated state
   std::vector<Vec3> force;  ///< net force of the current step [N]
-  std::vector<Vec3> torque; ///< net torque about the centre, lab frame [N m]
+  std::vector<Vec3> torque;  ///< net torque about the centre, lab frame [N m]
   // --- cold: set at setup ---
   std::vector<Spheroid> shape;
   std::vector<double> mass;         ///< [kg]
@@ -54,8 +55,18 @@ struct Grains {
     }
   }
   void reserve(std::size_t n) {
-    x.reserve(n); q.reserve(n); v.reserve(n); w.reserve(n); angmom.reserve(n); force.reserve(n); torque.reserve(n);
-    shape.reserve(n); mass.reserve(n); inertia.reserve(n); fixed.reserve(n); id.reserve(n);
+    x.reserve(n);
+    q.reserve(n);
+    v.reserve(n);
+    w.reserve(n);
+    angmom.reserve(n);
+    force.reserve(n);
+    torque.reserve(n);
+    shape.reserve(n);
+    mass.reserve(n);
+    inertia.reserve(n);
+    fixed.reserve(n);
+    id.reserve(n);
   }
 };
 
