@@ -24,12 +24,12 @@
 #include "sedpack/config/params.hpp"
 #include "sedpack/contact/capsule.hpp"
 #include "sedpack/contact/floor.hpp"
-#include "sedpack/contact/perram_wertheim.hpp"
 #include "sedpack/contact/periodic.hpp"
+#include "sedpack/contact/perram_wertheim.hpp"
 #include "sedpack/engine/archive.hpp"
+#include "sedpack/fluid/fluid_model.hpp"
 #include "sedpack/forces/contact_law.hpp"
 #include "sedpack/forces/drag.hpp"
-#include "sedpack/fluid/fluid_model.hpp"
 #include "sedpack/neighbor/pair_list.hpp"
 #include "sedpack/state/contact_record.hpp"
 #include "sedpack/state/grains.hpp"
@@ -44,13 +44,13 @@ struct SimulationError : std::runtime_error {
 /// Settings the stepper needs, derived once from the Config (see make_engine_settings).
 struct EngineSettings {
   PeriodicXY box;
-  double dt = 1e-6;            ///< [s]
+  double dt = 1e-6;                      ///< [s]
   Vec3 gravity = Vec3(0.0, 0.0, -9.81);  ///< [m/s^2] (the config sets only its z part)
-  double fluid_density = 0.0;  ///< [kg/m^3], 0 = dry
-  double viscosity = 0.0;      ///< [Pa s]
+  double fluid_density = 0.0;            ///< [kg/m^3], 0 = dry
+  double viscosity = 0.0;                ///< [Pa s]
   DragArea drag_area = DragArea::Projected;
-  double skin = 4e-4;          ///< [m] Verlet skin
-  double floor_z = 0.0;        ///< [m] the floor plane (always a contact surface)
+  double skin = 4e-4;              ///< [m] Verlet skin
+  double floor_z = 0.0;            ///< [m] the floor plane (always a contact surface)
   double max_overlap_ratio = 0.5;  ///< stop when an overlap exceeds this fraction of a
 };
 
@@ -64,10 +64,10 @@ TimeStepInfo auto_time_step(const Grains& g, const ContactParams& c, int steps_p
 
 /// Per-step diagnostics, computed after each step (reductions in a fixed order).
 struct StepDiagnostics {
-  double kinetic_energy = 0.0;   ///< translational + rotational, mobile grains [J]
-  double max_speed = 0.0;        ///< [m/s]
-  std::int64_t contacts = 0;     ///< grain-grain + grain-floor contacts
-  std::int64_t settled = 0;      ///< mobile grains meeting the static criterion
+  double kinetic_energy = 0.0;     ///< translational + rotational, mobile grains [J]
+  double max_speed = 0.0;          ///< [m/s]
+  std::int64_t contacts = 0;       ///< grain-grain + grain-floor contacts
+  std::int64_t settled = 0;        ///< mobile grains meeting the static criterion
   double max_overlap_ratio = 0.0;  ///< max overlap / a
 };
 
@@ -78,7 +78,25 @@ struct SettleCriterion {
   double speed = 1e-3;
 };
 
-template <ContactLaw Law, FluidModelPolicy Fluid>
+/// Phases of a step, for the optional per-phase timers (Engine's third template argument).
+enum class Phase : int { Neighbour = 0, Shapes, PairLoop, Gather, Integrate, Count };
+
+/// The default: no timers. Every timer call compiles to nothing (`if constexpr`), so the
+/// production engine (Engine<Law, Fluid>) carries no timing code at all.
+struct NoPhaseTimers {
+  static constexpr bool enabled = false;
+};
+
+/// Wall-clock seconds per phase, summed over steps (benchmarks instantiate
+/// Engine<Law, Fluid, PhaseTimers>: a different type, so no ODR clash with the library's engine).
+/// Pair loop = bounding-sphere, capsule and PW phases plus the contact law; Gather = per-grain sum,
+/// floor, buoyancy and drag; Integrate = kicks, drift and the net-force store.
+struct PhaseTimers {
+  static constexpr bool enabled = true;
+  double seconds[static_cast<int>(Phase::Count)] = {};
+};
+
+template <ContactLaw Law, FluidModelPolicy Fluid, class Timers = NoPhaseTimers>
 class Engine {
  public:
   Engine(Grains grains, const EngineSettings& s, const Law& law, Fluid fluid)
@@ -89,9 +107,15 @@ class Engine {
     drag_.resize(n);
     gamma_.resize(n);
     weight_ref_.resize(n);
+    shape_os_.resize(n);
+    capsule_.resize(n);
+    volume_.resize(n);
     for (std::size_t k = 0; k < n; ++k) {
       const Spheroid& sh = g_.shape[k];
       radius_[k] = sh.bounding_radius();
+      shape_os_[k] = OrientedSpheroid(sh, Vec3::Zero(), Vec3::UnitZ());
+      capsule_[k] = {sh.capsule_half_length(), sh.capsule_radius()};
+      volume_[k] = sh.volume();
       inv_mass_[k] = g_.fixed[k] ? 0.0 : 1.0 / g_.mass[k];
       drag_[k] = DragShape::make(sh);
       const double rv = sh.equivalent_radius();
@@ -126,6 +150,8 @@ class Engine {
   [[nodiscard]] std::vector<Vec3>& floor_springs() { return floor_spring_; }
   [[nodiscard]] const std::vector<Vec3>& floor_springs() const { return floor_spring_; }
   [[nodiscard]] Fluid& fluid() { return fluid_; }
+  [[nodiscard]] const Timers& phase_timers() const { return timers_; }
+  void reset_phase_timers() { timers_ = Timers{}; }
   void set_clock(double t, std::int64_t steps) {
     time_ = t;
     steps_ = steps;
@@ -181,14 +207,19 @@ class Engine {
       prepare_pairs();
       compute_forces();
     }
-    kick(0.5 * dt);
-    drift(dt);
+    double t0 = clock();
+    // The first kick, the drift and the pair-list staleness test in one pass over the grains
+    // (one parallel region instead of three; per grain the same operations in the same order).
+    const bool stale = kick_drift(0.5 * dt, dt);
+    t0 = lap(Phase::Integrate, t0);
     time_ += dt;
     ++steps_;
-    prepare_pairs();
+    prepare_pairs(stale);
+    t0 = lap(Phase::Neighbour, t0);
     compute_forces();
-    kick(0.5 * dt);
-    store_net_forces();
+    t0 = clock();
+    kick_store(0.5 * dt);  // the second kick and store_net_forces, fused likewise
+    lap(Phase::Integrate, t0);
   }
 
   /// Evaluates forces for the current state without moving (for a fresh or loaded state).
@@ -247,6 +278,35 @@ class Engine {
  private:
   [[nodiscard]] bool dry() const { return s_.fluid_density <= 0.0; }
 
+  /// Phase-timer clock: omp_get_wtime() with timers, nothing without.
+  [[nodiscard]] static double clock() {
+    if constexpr (Timers::enabled) {
+      return omp_get_wtime();
+    } else {
+      return 0.0;
+    }
+  }
+  /// Adds the time since t0 to phase p and returns the new start time.
+  double lap(Phase p, double t0) {
+    if constexpr (Timers::enabled) {
+      const double t = omp_get_wtime();
+      timers_.seconds[static_cast<int>(p)] += t - t0;
+      return t;
+    } else {
+      (void)p;
+      return t0;
+    }
+  }
+  /// The same from inside a parallel region, after a loop's implicit barrier: thread 0 only.
+  void lap_in_region(Phase p, double& t0) {
+    if constexpr (Timers::enabled) {
+      if (omp_get_thread_num() == 0) t0 = lap(p, t0);
+    } else {
+      (void)p;
+      (void)t0;
+    }
+  }
+
   void update_angular_velocity() {
     const auto n = static_cast<std::int64_t>(g_.size());
 #pragma omp parallel for schedule(static) if (parallel_)
@@ -256,7 +316,11 @@ class Engine {
   }
 
   void prepare_pairs() {
-    if (pairs_.stale(g_, s_.box, s_.skin)) {
+    prepare_pairs(pairs_.stale(g_, s_.box, s_.skin));
+  }
+  /// `stale`: pairs_.stale() of the current positions (computed in the drift loop by step()).
+  void prepare_pairs(bool stale) {
+    if (stale) {
       pairs_.rebuild(g_, s_.box, radius_, s_.skin);
     }
     const std::size_t np = pairs_.size();
@@ -275,13 +339,19 @@ class Engine {
     const auto n = static_cast<std::int64_t>(g_.size());
     const auto np = static_cast<std::int64_t>(pairs_.size());
     const double dt = s_.dt;
+    double t0 = clock();
     fluid_.begin_step(g_, dt);
 #pragma omp parallel if (parallel_)
     {
 #pragma omp for schedule(static)
       for (std::int64_t k = 0; k < n; ++k) {
-        os_[k] = OrientedSpheroid(g_.shape[k], g_.x[k], long_axis(g_.q[k]));
+        // Shape scalars cached at construction (the same expressions, so the same bits).
+        OrientedSpheroid& o = os_[k];
+        o = shape_os_[k];
+        o.c = g_.x[k];
+        o.u = long_axis(g_.q[k]);
       }
+      lap_in_region(Phase::Shapes, t0);
       // ---- pair loop: broad (bounding spheres), mid (capsules), narrow (PW) phases ----
 #pragma omp for schedule(static)
       for (std::int64_t p = 0; p < np; ++p) {
@@ -290,12 +360,11 @@ class Engine {
         const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
         const Vec3 d = s_.box.minimum_image(g_.x[b] - g_.x[a]);
         const double rr = radius_[a] + radius_[b];
-        const Spheroid& sa = g_.shape[a];
-        const Spheroid& sb = g_.shape[b];
+        const Capsule& ca = capsule_[a];
+        const Capsule& cb = capsule_[b];
         if (d.squaredNorm() >= rr * rr ||
-            !capsules_overlap(Vec3::Zero(), os_[a].u, sa.capsule_half_length(),
-                              sa.capsule_radius(), d, os_[b].u, sb.capsule_half_length(),
-                              sb.capsule_radius())) {
+            !capsules_overlap(Vec3::Zero(), os_[a].u, ca.half_length, ca.radius, d, os_[b].u,
+                              cb.half_length, cb.radius)) {
           pairs_.spring[p].setZero();
           continue;
         }
@@ -311,15 +380,17 @@ class Engine {
         const Vec3 rb = pw.point - B.c;
         const Vec3 vrel = (g_.v[b] + g_.w[b].cross(rb)) - (g_.v[a] + g_.w[a].cross(ra));
         const double meff = 1.0 / (inv_mass_[a] + inv_mass_[b]);
-        const ContactForce cf = law_.evaluate(pw.normal, pw.overlap, vrel, meff, dt, pairs_.spring[p]);
+        const ContactForce cf =
+            law_.evaluate(pw.normal, pw.overlap, vrel, meff, dt, pairs_.spring[p]);
         pair_active_[p] = 1;
         pair_force_[p] = cf.on_b;
         pair_torque_a_[p] = ra.cross(-cf.on_b);
         pair_torque_b_[p] = rb.cross(cf.on_b);
         pair_fn_[p] = cf.fn;
         pair_ft_[p] = cf.ft;
-        pair_overlap_[p] = pw.overlap / std::min(sa.a, sb.a);
+        pair_overlap_[p] = pw.overlap / std::min(ca.radius, cb.radius);  // radius = a
       }
+      lap_in_region(Phase::PairLoop, t0);
       // ---- per-grain gather in fixed pair order, floor, body and fluid forces ----
 #pragma omp for schedule(static)
       for (std::int64_t k = 0; k < n; ++k) {
@@ -362,7 +433,7 @@ class Engine {
         beta_[k] = 0.0;
         if (!dry()) {
           const FluidSample fs = fluid_.sample(static_cast<std::size_t>(k), g_.x[k]);
-          F -= g_.shape[k].volume() * fs.grad_p;  // pressure gradient: buoyancy in a fluid at rest
+          F -= volume_[k] * fs.grad_p;  // pressure gradient: buoyancy in a fluid at rest
           const Vec3 rel = fs.u - g_.v[k];
           const double speed = rel.norm();
           const Vec3 dir = speed > 0.0 ? Vec3(rel / speed) : Vec3(Vec3::UnitZ());
@@ -376,9 +447,17 @@ class Engine {
         f_ext_[k] = F;
         t_ext_[k] = T;
       }
+      lap_in_region(Phase::Gather, t0);
     }
-    double mo = 0.0;
-    for (std::int64_t p = 0; p < np; ++p) mo = std::max(mo, pair_overlap_[p]);
+    // Maximum overlap: four independent running maxima (a max is exact, so the result is the
+    // same as one serial pass; one chain of dependent maxsd was ~2 % of a settled-bed step).
+    double m4[4] = {0.0, 0.0, 0.0, 0.0};
+    std::int64_t p = 0;
+    for (; p + 4 <= np; p += 4) {
+      for (int l = 0; l < 4; ++l) m4[l] = std::max(m4[l], pair_overlap_[p + l]);
+    }
+    for (; p < np; ++p) m4[0] = std::max(m4[0], pair_overlap_[p]);
+    const double mo = std::max(std::max(m4[0], m4[1]), std::max(m4[2], m4[3]));
     max_overlap_ratio_ = mo;
     if (!(mo <= s_.max_overlap_ratio)) {
       report_runaway();
@@ -386,29 +465,60 @@ class Engine {
     forces_valid_ = true;
   }
 
-  /// Exact kick over h for m dv/dt = F + beta (u - v), beta frozen (and likewise for rotation).
-  void kick(double h) {
+  /// The rotational drag factors of a kick over h: rate_c = gamma / I_c and h (1 - e^-x) / x with
+  /// x = rate_c h. They depend only on the grain and h, so they are computed once per h (every
+  /// kick is dt/2) instead of three expm1 per grain per kick; same expressions, same bits.
+  void ensure_kick_factors(double h) {
+    if (kick_h_ == h && kick_rate_.size() == g_.size()) return;
+    const std::size_t n = g_.size();
+    kick_rate_.resize(n);
+    kick_hf_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      for (int c = 0; c < 3; ++c) {
+        const double rate = gamma_[k] / g_.inertia[k][c];
+        kick_rate_[k][c] = rate;
+        kick_hf_[k][c] = h * relax_factor(rate * h);
+      }
+    }
+    kick_h_ = h;
+  }
+
+  /// Exact kick over h of mobile grain k for m dv/dt = F + beta (u - v), beta frozen (and
+  /// likewise for rotation). Needs ensure_kick_factors(h).
+  void kick_grain(std::int64_t k, double h) {
+    const double im = inv_mass_[k];
+    const double b = beta_[k];
+    const Vec3 F = f_ext_[k] + b * (u_fluid_[k] - g_.v[k]);
+    g_.v[k] += (h * im * relax_factor(b * h * im)) * F;
+    // Rotation, body frame: dL_c/dt = tau_c - gamma L_c / I_c.
+    const Vec3 tb = g_.q[k].conjugate() * t_ext_[k];
+    Vec3& L = g_.angmom[k];
+    const Vec3& I = g_.inertia[k];
+    if (gamma_[k] > 0.0) {
+      const Vec3& rate = kick_rate_[k];
+      const Vec3& hf = kick_hf_[k];
+      for (int c = 0; c < 3; ++c) {
+        L[c] += hf[c] * (tb[c] - rate[c] * L[c]);
+      }
+    } else {
+      L += h * tb;
+    }
+    g_.w[k] = g_.q[k] * L.cwiseQuotient(I);
+  }
+
+  /// kick(h) and store_net_forces() in one pass.
+  void kick_store(double h) {
+    ensure_kick_factors(h);
     const auto n = static_cast<std::int64_t>(g_.size());
 #pragma omp parallel for schedule(static) if (parallel_)
     for (std::int64_t k = 0; k < n; ++k) {
-      if (g_.fixed[k]) continue;
-      const double im = inv_mass_[k];
-      const double b = beta_[k];
-      const Vec3 F = f_ext_[k] + b * (u_fluid_[k] - g_.v[k]);
-      g_.v[k] += (h * im * relax_factor(b * h * im)) * F;
-      // Rotation, body frame: dL_c/dt = tau_c - gamma L_c / I_c.
-      const Vec3 tb = g_.q[k].conjugate() * t_ext_[k];
-      Vec3& L = g_.angmom[k];
-      const Vec3& I = g_.inertia[k];
-      if (gamma_[k] > 0.0) {
-        for (int c = 0; c < 3; ++c) {
-          const double rate = gamma_[k] / I[c];
-          L[c] += h * relax_factor(rate * h) * (tb[c] - rate * L[c]);
-        }
-      } else {
-        L += h * tb;
+      if (g_.fixed[k]) {
+        g_.force[k].setZero();
+        g_.torque[k].setZero();
+        continue;
       }
-      g_.w[k] = g_.q[k] * L.cwiseQuotient(I);
+      kick_grain(k, h);
+      store_net_force(k);
     }
   }
 
@@ -427,25 +537,46 @@ class Engine {
     L[c2] = -st * l1 + ct * l2;
   }
 
-  void drift(double h) {
+  /// Drift of mobile grain k over h; false when its state became non-finite.
+  bool drift_grain(std::int64_t k, double h) {
+    g_.x[k] = s_.box.wrap(g_.x[k] + h * g_.v[k]);
+    Quat& q = g_.q[k];
+    Vec3& L = g_.angmom[k];
+    const Vec3& I = g_.inertia[k];
+    rotate_body_axis(q, L, I, 2, 0.5 * h);
+    rotate_body_axis(q, L, I, 1, 0.5 * h);
+    rotate_body_axis(q, L, I, 0, h);
+    rotate_body_axis(q, L, I, 1, 0.5 * h);
+    rotate_body_axis(q, L, I, 2, 0.5 * h);
+    q.normalize();
+    g_.w[k] = q * L.cwiseQuotient(I);
+    return g_.x[k].allFinite() && g_.v[k].allFinite() && L.allFinite();
+  }
+
+  /// kick(hk), then drift(hd), per grain in one pass; also returns pairs_.stale() of the new
+  /// positions (the same test, evaluated in the same pass).
+  bool kick_drift(double hk, double hd) {
+    ensure_kick_factors(hk);
     const auto n = static_cast<std::int64_t>(g_.size());
-    int bad = 0;
-#pragma omp parallel for schedule(static) reduction(| : bad) if (parallel_)
+    const bool have_ref = pairs_.x_ref.size() == g_.size();
+    const double lim2 = 0.25 * s_.skin * s_.skin;
+    int bad = 0, moved = have_ref ? 0 : 1;
+#pragma omp parallel for schedule(static) reduction(| : bad, moved) if (parallel_)
     for (std::int64_t k = 0; k < n; ++k) {
-      if (g_.fixed[k]) continue;
-      g_.x[k] = s_.box.wrap(g_.x[k] + h * g_.v[k]);
-      Quat& q = g_.q[k];
-      Vec3& L = g_.angmom[k];
-      const Vec3& I = g_.inertia[k];
-      rotate_body_axis(q, L, I, 2, 0.5 * h);
-      rotate_body_axis(q, L, I, 1, 0.5 * h);
-      rotate_body_axis(q, L, I, 0, h);
-      rotate_body_axis(q, L, I, 1, 0.5 * h);
-      rotate_body_axis(q, L, I, 2, 0.5 * h);
-      q.normalize();
-      g_.w[k] = q * L.cwiseQuotient(I);
-      if (!g_.x[k].allFinite() || !g_.v[k].allFinite() || !L.allFinite()) bad = 1;
+      if (!g_.fixed[k]) {
+        kick_grain(k, hk);
+        if (!drift_grain(k, hd)) bad = 1;
+      }
+      if (have_ref && s_.box.minimum_image(g_.x[k] - pairs_.x_ref[k]).squaredNorm() > lim2) {
+        moved = 1;
+      }
     }
+    check_finite(bad);
+    return moved != 0;
+  }
+
+  void check_finite(int bad) const {
+    const auto n = static_cast<std::int64_t>(g_.size());
     if (bad) {
       for (std::int64_t k = 0; k < n; ++k) {
         if (!g_.x[k].allFinite() || !g_.v[k].allFinite() || !g_.angmom[k].allFinite()) {
@@ -467,9 +598,12 @@ class Engine {
         g_.torque[k].setZero();
         continue;
       }
-      g_.force[k] = f_ext_[k] + beta_[k] * (u_fluid_[k] - g_.v[k]);
-      g_.torque[k] = t_ext_[k] - gamma_[k] * g_.w[k];
+      store_net_force(k);
     }
+  }
+  void store_net_force(std::int64_t k) {
+    g_.force[k] = f_ext_[k] + beta_[k] * (u_fluid_[k] - g_.v[k]);
+    g_.torque[k] = t_ext_[k] - gamma_[k] * g_.w[k];
   }
 
   [[noreturn]] void report_runaway() const {
@@ -477,18 +611,18 @@ class Engine {
     for (std::size_t p = 1; p < pair_overlap_.size(); ++p) {
       if (!(pair_overlap_[p] <= pair_overlap_[worst])) worst = p;
     }
-    throw SimulationError("runaway overlap between grains id " +
-                          std::to_string(g_.id[pairs_.i[worst]]) + " and id " +
-                          std::to_string(g_.id[pairs_.j[worst]]) + " at step " +
-                          std::to_string(steps_) + ": overlap / a = " +
-                          std::to_string(pair_overlap_[worst]) +
-                          " (the time step is too large or the stiffness too low)");
+    throw SimulationError(
+        "runaway overlap between grains id " + std::to_string(g_.id[pairs_.i[worst]]) + " and id " +
+        std::to_string(g_.id[pairs_.j[worst]]) + " at step " + std::to_string(steps_) +
+        ": overlap / a = " + std::to_string(pair_overlap_[worst]) +
+        " (the time step is too large or the stiffness too low)");
   }
 
   /// Below this many grains a step is too short to share between threads (the fork/join cost
   /// dominates); results are the same either way.
   static constexpr std::size_t kMinGrainsForThreads = 256;
   bool parallel_ = true;
+  [[no_unique_address]] Timers timers_;
   Grains g_;
   EngineSettings s_;
   Law law_;
@@ -501,6 +635,14 @@ class Engine {
   // cold per-grain constants
   std::vector<double> radius_, inv_mass_, gamma_, weight_ref_;
   std::vector<DragShape> drag_;
+  struct Capsule {
+    double half_length, radius;
+  };
+  std::vector<OrientedSpheroid> shape_os_;  ///< shape scalars of os_ (centre and axis unset)
+  std::vector<Capsule> capsule_;
+  std::vector<double> volume_;
+  double kick_h_ = -1.0;                   ///< h of the cached kick factors
+  std::vector<Vec3> kick_rate_, kick_hf_;  ///< gamma / I_c and h (1 - e^-x)/x, per grain
   // per-step work arrays (sized once; no allocation per step)
   std::vector<OrientedSpheroid> os_;
   std::vector<Vec3> f_ext_, t_ext_, u_fluid_;

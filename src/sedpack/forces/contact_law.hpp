@@ -36,10 +36,10 @@ concept ContactLaw = requires(const L law, const Vec3& n, double overlap, const 
 ///  v_t dt, F_t = -(k_t xi_t + C_t v_t); beyond mu F_n the force is capped and the spring reset so
 ///  that k_t |xi_t| = mu F_n (the damping part is dropped while sliding).
 struct LinearSpringDashpot {
-  double kn = 1e5;     ///< [N/m]
+  double kn = 1e5;              ///< [N/m]
   double kt = 1e5 * 2.0 / 7.0;  ///< [N/m]
-  double mu = 0.0;     ///< Coulomb friction coefficient
-  double zeta = 0.0;   ///< damping ratio from the restitution
+  double mu = 0.0;              ///< Coulomb friction coefficient
+  double zeta = 0.0;            ///< damping ratio from the restitution
 
   static LinearSpringDashpot make(double kn, double kt_ratio, double restitution, double mu) {
     const double le = std::log(restitution);
@@ -62,20 +62,22 @@ struct LinearSpringDashpot {
     }
     spring += vt * dt;
     Vec3 ft = Vec3::Zero();
+    out.ft = 0.0;
     if (kt > 0.0) {
       const double ct = 2.0 * zeta * std::sqrt(meff * kt);
       ft = -(kt * spring + ct * vt);
       const double cap = mu * out.fn;
       const double mag = ft.norm();
+      out.ft = mag;  // |ft| unless capped below (the same sqrt, not taken twice)
       if (mag > cap) {
         out.sliding = true;
         ft = mag > 0.0 ? Vec3(ft * (cap / mag)) : Vec3::Zero();
         spring = -ft / kt;
+        out.ft = ft.norm();
       }
     } else {
       spring.setZero();
     }
-    out.ft = ft.norm();
     out.on_b = out.fn * n + ft;
     return out;
   }
