@@ -57,4 +57,7 @@ void apply_override(Config& config, const std::string& key_equals_value);
 /// output) and, within a section, in params.hpp order.
 const std::vector<std::string>& config_keys();
 
+/// The valid dotted key closest to `key` (a dotted key or a bare leaf), for "did you mean" hints.
+std::string closest_config_key(std::string_view key);
+
 }  // namespace sedpack

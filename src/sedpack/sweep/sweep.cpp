@@ -123,36 +123,6 @@ std::string kind_of(const toml::node& n) {
   return "date/time";
 }
 
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diag = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diag = up;
-    }
-  }
-  return row[b.size()];
-}
-
-std::string closest_key(std::string_view key) {
-  std::string best;
-  std::size_t best_d = std::string::npos;
-  for (const auto& k : config_keys()) {
-    // Compare with and without the section, so that "aspect_ratio" finds the full key.
-    const std::string_view leaf = std::string_view(k).substr(k.find('.') + 1);
-    const std::size_t d = std::min(edit_distance(key, k), edit_distance(key, leaf));
-    if (d < best_d) {
-      best_d = d;
-      best = k;
-    }
-  }
-  return best;
-}
-
 /// Folder-name characters: letters, digits and . _ + - =; anything else becomes '_'.
 std::string sanitise(std::string_view s) {
   std::string out(s);
@@ -636,7 +606,7 @@ SweepPlan load_sweep(const fs::path& sweep_file, const std::optional<fs::path>& 
   const auto check_key = [&](const Entry& e, const char* section) {
     if (std::find(config_keys().begin(), config_keys().end(), e.key) == config_keys().end()) {
       throw ConfigError(fmt::format("{}:{}: [{}] unknown key '{}'; did you mean '{}'?", where,
-                                    e.pos.line, section, e.key, closest_key(e.key)));
+                                    e.pos.line, section, e.key, closest_config_key(e.key)));
     }
   };
   // A relative particles.initial path in the sweep file is relative to the sweep file.
