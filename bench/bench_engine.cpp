@@ -11,7 +11,8 @@
 //   BedPairs/mid, BedPairs/narrow the pair loop of the settled bed split in two: the broad and
 //                                 mid phase (bounding spheres, then capsules) over every
 //                                 candidate pair, and PW (warm-started from the engine's stored
-//                                 lambda) over the pairs that pass. Time per candidate pair.
+//                                 lambda) over the pairs that pass. Counters: items (pairs,
+//                                 resp. PW solves), fraction (passing, resp. touching), items/s.
 //
 // Counters: grain_steps/s (rate), contacts and candidate pairs per grain, pair-list builds during
 // the timed steps, resident memory per grain (growth of the resident set while the engine is
@@ -163,7 +164,7 @@ long resident_bytes() {
 
 constexpr int kWarmupSteps = 500;  // loads the tangential springs and warms PW (not timed)
 
-void run_bed(benchmark::State& state, int nx, int ny) {
+void run_bed(benchmark::State& state, int nx, int ny, int warmup = kWarmupSteps) {
   const int threads = static_cast<int>(state.range(1));
   omp_set_num_threads(threads);
   const Config c = bed_config();
@@ -176,7 +177,7 @@ void run_bed(benchmark::State& state, int nx, int ny) {
   s.box = PeriodicXY{nx * c.domain.width, ny * c.domain.width};
   TimedEngine e(std::move(g), s, make_contact_law(c), QuiescentFluid(c.fluid.density, s.gravity));
   e.refresh_forces();
-  for (int k = 0; k < kWarmupSteps; ++k) e.step();
+  for (int k = 0; k < warmup; ++k) e.step();
   e.reset_phase_timers();
   const std::int64_t builds0 = e.pairs().builds;
   for (auto _ : state) {
@@ -204,9 +205,10 @@ void BM_Bed(benchmark::State& state) {
 
 void BM_Scaling(benchmark::State& state) {
   const auto n = state.range(0);
-  if (n == 1000) run_bed(state, 1, 1);
-  if (n == 10000) run_bed(state, 5, 2);
-  if (n == 100000) run_bed(state, 10, 10);
+  // Shorter warm-up than Bed (the springs of the cached state load within a few contact times).
+  if (n == 1000) run_bed(state, 1, 1, 100);
+  if (n == 10000) run_bed(state, 5, 2, 100);
+  if (n == 100000) run_bed(state, 10, 10, 100);
 }
 
 /// Free fall: the random fill of case (a) (grains at rest, apart, 80 mm column) falling, the
@@ -292,10 +294,10 @@ void BM_BedPairsMid(benchmark::State& state) {
     }
   }
   const double np = static_cast<double>(bp.i.size());
-  state.counters["pairs"] = np;
-  state.counters["pass_fraction"] =
+  state.counters["items"] = np;  // candidate pairs
+  state.counters["fraction"] =
       static_cast<double>(passed) / (np * static_cast<double>(state.iterations()));
-  state.counters["pairs/s"] = benchmark::Counter(np, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["items/s"] = benchmark::Counter(np, benchmark::Counter::kIsIterationInvariantRate);
 }
 
 void BM_BedPairsNarrow(benchmark::State& state) {
@@ -317,11 +319,10 @@ void BM_BedPairsNarrow(benchmark::State& state) {
     }
   }
   const double ns = static_cast<double>(survivors.size());
-  state.counters["solves"] = ns;
-  state.counters["touching_fraction"] =
+  state.counters["items"] = ns;  // PW solves
+  state.counters["fraction"] =
       static_cast<double>(touching) / (ns * static_cast<double>(state.iterations()));
-  state.counters["solves/s"] =
-      benchmark::Counter(ns, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["items/s"] = benchmark::Counter(ns, benchmark::Counter::kIsIterationInvariantRate);
 }
 
 BENCHMARK(BM_Bed)
@@ -333,12 +334,23 @@ BENCHMARK(BM_Bed)
     ->UseRealTime();
 BENCHMARK(BM_Scaling)
     ->Name("Scaling")
-    ->Args({10000, 1})
-    ->Args({10000, 2})
-    ->Args({100000, 1})
-    ->Args({100000, 2})
+    ->ArgsProduct({{1000}, {1, 2}})
     ->ArgNames({"grains", "threads"})
-    ->Iterations(200)
+    ->Iterations(1000)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_Scaling)
+    ->Name("Scaling")
+    ->ArgsProduct({{10000}, {1, 2}})
+    ->ArgNames({"grains", "threads"})
+    ->Iterations(100)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_Scaling)
+    ->Name("Scaling")
+    ->ArgsProduct({{100000}, {1, 2}})
+    ->ArgNames({"grains", "threads"})
+    ->Iterations(20)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_Fall)

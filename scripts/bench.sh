@@ -2,7 +2,7 @@
 # Builds and runs the engine benchmarks (bench/bench_engine.cpp; docs/PERFORMANCE.md, "Engine")
 # and writes one CSV per group into BUILD/bench/:
 #   engine_bed.csv       case (a): settled 1000-grain bed, and its random fill falling, 1 and 2 threads
-#   engine_scaling.csv   tiled beds of 1e4 and 1e5 grains, 1 and 2 threads
+#   engine_scaling.csv   the bed tiled to 1e3, 1e4 and 1e5 grains, 1 and 2 threads (fewer steps)
 #   engine_pairs.csv     the pair loop's mid phase and PW narrow phase, separately
 # The settled bed is made on the first run (a few minutes) and cached in BUILD/bench/cache/.
 #
@@ -23,7 +23,7 @@ common=(--benchmark_repetitions="$reps" --benchmark_out_format=csv)
 
 echo "== case (a): settled bed, and the falling fill, 1 and 2 threads"
 "$bin" "${common[@]}" --benchmark_filter='^(Bed|Fall)/' --benchmark_out="$out/engine_bed.csv"
-echo "== scaling: 1e4 and 1e5 grains"
+echo "== scaling: 1e3, 1e4 and 1e5 grains"
 "$bin" "${common[@]}" --benchmark_filter='^Scaling/' --benchmark_out="$out/engine_scaling.csv"
 echo "== pair-loop phases"
 "$bin" "${common[@]}" --benchmark_filter='^BedPairs/' --benchmark_out="$out/engine_pairs.csv"

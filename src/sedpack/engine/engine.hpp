@@ -526,7 +526,16 @@ class Engine {
   /// angular momentum counter-rotated (the NO_SQUISH splitting, Miller et al. 2002).
   static void rotate_body_axis(Quat& q, Vec3& L, const Vec3& I, int c, double h) {
     const double theta = h * L[c] / I[c];
-    const double ch = std::cos(0.5 * theta), sh = std::sin(0.5 * theta);
+    // sin and cos of the half angle x. For |x| < 2^-27 the correctly rounded values are x and 1
+    // (the Taylor remainders x^3/6 and x^2/2 are below half an ulp), which is what glibc returns
+    // too, so skipping the call there changes no bit. It is the common case: a resting grain
+    // turns by far less than 1e-8 rad per step, and a falling one in a quiescent fluid not at all.
+    const double x = 0.5 * theta;
+    double ch = 1.0, sh = x;
+    if (!(std::fabs(x) < 0x1p-27)) {
+      ch = std::cos(x);
+      sh = std::sin(x);
+    }
     Quat r(ch, 0.0, 0.0, 0.0);
     r.coeffs()[c] = sh;  // coeffs() = (x, y, z, w)
     q = q * r;
