@@ -9,7 +9,8 @@
 # Usage: bash scripts/bench.sh [REPETITIONS]      (default 5; medians are in the CSV rows
 #        ending in _median)
 # Environment: BUILD_DIR (default ./build), SEDPACK_BUILD_JOBS (default nproc),
-#        BENCH_DEMO=1 also times the demo end to end (examples/demo.toml, `sedpack run`).
+#        BENCH_DEMO=1 also times the demo end to end (examples/demo.toml, `sedpack run`),
+#        OMP_WAIT_POLICY (default passive here).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${BUILD_DIR:-$root/build}"
@@ -17,6 +18,10 @@ reps="${1:-5}"
 jobs="${SEDPACK_BUILD_JOBS:-$(nproc)}"
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DSEDPACK_BUILD_BENCH=ON >/dev/null
 cmake --build "$build" -j "$jobs" --target bench_engine
+# Threads sleep instead of spinning at barriers unless told otherwise: on a shared (oversubscribed)
+# machine a spinning OpenMP team is descheduled at every barrier and two threads run 10x slower
+# than one (docs/PERFORMANCE.md, "Two threads").
+export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-passive}"
 bin="$build/bench/bench_engine"
 out="$build/bench"
 common=(--benchmark_repetitions="$reps" --benchmark_out_format=csv)
