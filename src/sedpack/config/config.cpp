@@ -752,6 +752,8 @@ std::string config_to_toml(const Config& c) {
   return t;
 }
 
-std::string closest_config_key(std::string_view key) { return closest_key(key); }
+std::string closest_config_key(std::string_view key) {
+  return closest_key(key);
+}
 
 }  // namespace sedpack

@@ -16,11 +16,11 @@ namespace sedpack {
 
 /// Per-shape constants of the drag law, computed once per grain shape.
 struct DragShape {
-  double dv = 0.0;             ///< equivalent diameter [m]
-  double sqrt_phi_inv = 0.0;   ///< 1 / sqrt(phi)
-  double phi_34_inv = 0.0;     ///< 1 / phi^(3/4)
-  double newton_term = 0.0;    ///< 0.42 * 10^(0.4 (-log10 phi)^0.2)
-  double ref_area = 0.0;       ///< pi dv^2 / 4
+  double dv = 0.0;            ///< equivalent diameter [m]
+  double sqrt_phi_inv = 0.0;  ///< 1 / sqrt(phi)
+  double phi_34_inv = 0.0;    ///< 1 / phi^(3/4)
+  double newton_term = 0.0;   ///< 0.42 * 10^(0.4 (-log10 phi)^0.2)
+  double ref_area = 0.0;      ///< pi dv^2 / 4
 
   static DragShape make(const Spheroid& s) {
     DragShape d;
@@ -54,7 +54,8 @@ struct DragShape {
   return 0.5 * area * (viscous + mixed + inertial);
 }
 
-/// (1 - exp(-x)) / x, = 1 at x = 0: the exact factor for a linear-drag kick (Engine::kick in engine/engine.hpp).
+/// (1 - exp(-x)) / x, = 1 at x = 0: the exact factor for a linear-drag kick (Engine::kick in
+/// engine/engine.hpp).
 [[nodiscard]] inline double relax_factor(double x) {
   return x > 1e-8 ? -std::expm1(-x) / x : 1.0 - 0.5 * x;
 }
