@@ -1,0 +1,52 @@
+// Long physics runs (ctest label `long`, not in the default suite: `ctest -L long`, a few
+// minutes each). Whole sedimentations against the sphere packing values the paper relies on.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "sedpack/config/config.hpp"
+#include "sedpack/engine/run.hpp"
+
+using namespace sedpack;
+
+namespace {
+
+nlohmann::json sediment(double friction, const std::string& name) {
+  Config c = load_config(std::string(SEDPACK_SOURCE_DIR) + "/examples/demo.toml");
+  c.particles.aspect_ratio = 1.0;
+  c.contact.friction = friction;
+  c.fluid.viscosity = 0.5;
+  c.domain.height = 0.07;
+  c.run.max_time = 8.0;
+  c.run.threads = 0;
+  c.output.frame_interval = 0.0;
+  RunOptions opt;
+  opt.quiet = true;
+  opt.out_dir = std::filesystem::temp_directory_path() / ("sedpack_long_" + name);
+  const RunResult r = run_simulation(c, opt);
+  EXPECT_TRUE(r.settled);
+  std::ifstream is(opt.out_dir / "summary.json");
+  nlohmann::json j = nlohmann::json::parse(is);
+  std::filesystem::remove_all(opt.out_dir);
+  return j;
+}
+
+}  // namespace
+
+TEST(LongSedimentation, FrictionalSpheresSettleSlowlyToRandomLoosePacking) {
+  // Onoda & Liniger (1990) 0.555 +- 0.005, Jerkins et al. (2008) 0.550 +- 0.001 for slowly
+  // sedimented frictional spheres; the paper finds Z ~ 4.2 at mu = 1000, eta = 1 Pa s. The margin
+  // covers the small box (one seed: 0.551 and 0.553 measured, docs/REPRODUCTION.md).
+  const auto j = sediment(1000.0, "mu1000");
+  EXPECT_NEAR(j["packing_fraction"].get<double>(), 0.555, 0.015);
+  EXPECT_NEAR(j["contact_number"].get<double>(), 4.25, 0.35);
+}
+
+TEST(LongSedimentation, FrictionlessSpheresSettleToRandomClosePacking) {
+  // Random close packing ~0.64 with the isostatic Z = 6 (slightly above: soft contacts).
+  const auto j = sediment(0.0, "mu0");
+  EXPECT_NEAR(j["packing_fraction"].get<double>(), 0.64, 0.015);
+  EXPECT_NEAR(j["contact_number"].get<double>(), 6.1, 0.3);
+}
