@@ -129,12 +129,11 @@ fs::path find_plot_script() {
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (ec) return {};
-  const fs::path candidate =
-      exe.parent_path().parent_path().parent_path() / "scripts" / "plot_run.py";
+  fs::path candidate = exe.parent_path().parent_path().parent_path() / "scripts" / "plot_run.py";
   if (fs::is_regular_file(candidate, ec)) return candidate;
 #ifdef SEDPACK_SOURCE_DIR
   // Only when the build defines it for this target (an installed binary has no source tree).
-  const fs::path configured = fs::path(SEDPACK_SOURCE_DIR) / "scripts" / "plot_run.py";
+  fs::path configured = fs::path(SEDPACK_SOURCE_DIR) / "scripts" / "plot_run.py";
   if (fs::is_regular_file(configured, ec)) return configured;
 #endif
   return {};
@@ -206,7 +205,9 @@ int cmd_render(const std::string& dir, const std::string& config, int width, int
 
 }  // namespace
 
-int main(int argc, char** argv) {
+// Every error of a command is caught and turned into an exit code below; what could still escape
+// (std::bad_alloc while building the command line) should terminate.
+int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   CLI::App app{
       "sedpack: sedimentation of prolate ellipsoids through a viscous fluid into loose packings,\n"
       "and their analysis (packing fraction, contact number, orientational order)."};

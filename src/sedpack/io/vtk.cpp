@@ -103,7 +103,8 @@ void write_vtu(const Grains& g, const std::filesystem::path& path, VtuEncoding e
         vel[3 * i + k] = f(g.v[i][k]);
         angvel[3 * i + k] = f(g.w[i][k]);
         axis[3 * i + k] = f(u[k]);
-        for (int l = 0; l < 3; ++l) tensor[9 * i + 3 * k + l] = f(t(k, l));
+        for (int l = 0; l < 3; ++l)
+          tensor[9 * i + 3 * static_cast<std::size_t>(k) + l] = f(t(k, l));
       }
       ori[4 * i + 0] = f(g.q[i].w());
       ori[4 * i + 1] = f(g.q[i].x());
@@ -141,6 +142,7 @@ void write_vtu(const Grains& g, const std::filesystem::path& path, VtuEncoding e
 
   // Order in which arrays appear in the file (and in the appended block).
   std::vector<const Array*> order;
+  order.reserve(point_data.size() + 1 + cells.size());
   for (const Array& a : point_data) order.push_back(&a);
   order.push_back(&points);
   for (const Array& a : cells) order.push_back(&a);

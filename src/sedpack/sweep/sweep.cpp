@@ -749,6 +749,7 @@ MeanTable mean_over_seeds(const ResultsTable& table, std::string_view seed_key) 
   std::map<std::vector<std::string>, std::size_t> group_of;
   for (std::size_t r = 0; r < table.rows.size(); ++r) {
     std::vector<std::string> key;
+    key.reserve(kept.size() + 1);
     for (const std::size_t k : kept) key.push_back(table.rows[r].keys.at(k));
     if (!has_seed) key.push_back(std::to_string(r));  // every row its own group
     const auto [it, inserted] = group_of.emplace(key, groups.size());
