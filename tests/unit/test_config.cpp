@@ -50,6 +50,13 @@ void expect_identical(const Config& x, const Config& y) {
   EXPECT_BITS(x.fluid.viscosity, y.fluid.viscosity);
   EXPECT_BITS(x.fluid.gravity, y.fluid.gravity);
   EXPECT_EQ(x.fluid.drag_area, y.fluid.drag_area);
+  EXPECT_BITS(x.fluid.cell_size, y.fluid.cell_size);
+  EXPECT_BITS(x.fluid.column_height, y.fluid.column_height);
+  EXPECT_EQ(x.fluid.top, y.fluid.top);
+  EXPECT_EQ(x.fluid.voidage, y.fluid.voidage);
+  EXPECT_EQ(x.fluid.coupling_interval, y.fluid.coupling_interval);
+  EXPECT_BITS(x.fluid.solver_tolerance, y.fluid.solver_tolerance);
+  EXPECT_EQ(x.fluid.solver_max_iterations, y.fluid.solver_max_iterations);
   EXPECT_EQ(x.run.seed, y.run.seed);
   EXPECT_BITS(x.run.max_time, y.run.max_time);
   EXPECT_EQ(x.run.max_steps, y.run.max_steps);
@@ -380,6 +387,13 @@ TEST(Config, TomlRoundTripIsExact) {
   c.fluid.viscosity = 1e-300;
   c.fluid.gravity = std::numeric_limits<double>::denorm_min();
   c.fluid.drag_area = DragArea::Equivalent;
+  c.fluid.cell_size = 0.0;  // auto (an explicit one must divide domain.width)
+  c.fluid.column_height = 0.12345678901234567;
+  c.fluid.top = FluidTop::Open;
+  c.fluid.voidage = Voidage::DiFelice;
+  c.fluid.coupling_interval = 17;
+  c.fluid.solver_tolerance = 3.0e-9 / 7.0;
+  c.fluid.solver_max_iterations = 1234;
   c.run.seed = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
   c.run.max_time = 12345.678901234567;
   c.run.max_steps = 9007199254740993LL;  // 2^53 + 1: not representable as a double

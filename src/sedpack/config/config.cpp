@@ -21,6 +21,7 @@
 #include <sstream>
 #include <utility>
 
+#include "sedpack/fluid/stokes.hpp"
 #include "sedpack/geometry/spheroid.hpp"
 
 namespace sedpack {
@@ -178,6 +179,12 @@ std::string_view model_name(FluidModel m) {
 std::string_view drag_area_name(DragArea d) {
   return d == DragArea::Equivalent ? "equivalent" : "projected";
 }
+std::string_view top_name(FluidTop t) {
+  return t == FluidTop::Open ? "open" : "lid";
+}
+std::string_view voidage_name(Voidage v) {
+  return v == Voidage::DiFelice ? "di_felice" : "none";
+}
 
 // ----------------------------------------------------------------------------------------------
 // The keys
@@ -247,6 +254,22 @@ void apply_key(Config& c, const std::string& key, const toml::node& n, const Sit
   } else if (key == "fluid.drag_area") {
     c.fluid.drag_area = read_choice<DragArea>(
         n, key, site, {{"projected", DragArea::Projected}, {"equivalent", DragArea::Equivalent}});
+  } else if (key == "fluid.cell_size") {
+    c.fluid.cell_size = read_number(n, key, site, kNonNegative, "m");
+  } else if (key == "fluid.column_height") {
+    c.fluid.column_height = read_number(n, key, site, kNonNegative, "m");
+  } else if (key == "fluid.top_boundary") {
+    c.fluid.top =
+        read_choice<FluidTop>(n, key, site, {{"lid", FluidTop::Lid}, {"open", FluidTop::Open}});
+  } else if (key == "fluid.voidage") {
+    c.fluid.voidage = read_choice<Voidage>(
+        n, key, site, {{"none", Voidage::None}, {"di_felice", Voidage::DiFelice}});
+  } else if (key == "fluid.coupling_interval") {
+    c.fluid.coupling_interval = read_integer(n, key, site, 0, 1'000'000);
+  } else if (key == "fluid.solver_tolerance") {
+    c.fluid.solver_tolerance = read_number(n, key, site, Interval{0.0, false, 1e-2, true}, "");
+  } else if (key == "fluid.solver_max_iterations") {
+    c.fluid.solver_max_iterations = read_integer(n, key, site, 1, 1'000'000);
     // [run]
   } else if (key == "run.seed") {
     // TOML integers are signed 64-bit, so the seed range is [0, 2^63 - 1].
@@ -463,6 +486,16 @@ void cross_check(const Config& c, const Site& site) {
                            c.domain.width, 4.0 * b, b, c.particles.equivalent_radius,
                            c.particles.aspect_ratio));
   }
+  if (c.fluid.model == FluidModel::Stokes) {
+    if (!(c.fluid.density > 0.0) || !(c.fluid.viscosity > 0.0)) {
+      fail(site, fmt::format("fluid.model = \"stokes\" needs a fluid: fluid.density = {} and "
+                             "fluid.viscosity = {} must both be > 0",
+                             c.fluid.density, c.fluid.viscosity));
+    }
+    StokesGrid grid;
+    const std::string err = resolve_stokes_grid(c, grid);
+    if (!err.empty()) fail(site, err);
+  }
   // A random fill places grains at random orientations inside the fill region, so at least one
   // grain of any orientation (height 2b) must fit.
   if (c.particles.initial == "random" && c.particles.count > 0 && c.domain.height < 2.0 * b) {
@@ -536,6 +569,13 @@ const std::vector<std::string>& config_keys() {
       "fluid.viscosity",
       "fluid.gravity",
       "fluid.drag_area",
+      "fluid.cell_size",
+      "fluid.column_height",
+      "fluid.top_boundary",
+      "fluid.voidage",
+      "fluid.coupling_interval",
+      "fluid.solver_tolerance",
+      "fluid.solver_max_iterations",
       "run.seed",
       "run.max_time",
       "run.max_steps",
@@ -666,7 +706,14 @@ nlohmann::json config_to_json(const Config& c) {
                 {"density", c.fluid.density},
                 {"viscosity", c.fluid.viscosity},
                 {"gravity", c.fluid.gravity},
-                {"drag_area", drag_area_name(c.fluid.drag_area)}};
+                {"drag_area", drag_area_name(c.fluid.drag_area)},
+                {"cell_size", c.fluid.cell_size},
+                {"column_height", c.fluid.column_height},
+                {"top_boundary", top_name(c.fluid.top)},
+                {"voidage", voidage_name(c.fluid.voidage)},
+                {"coupling_interval", c.fluid.coupling_interval},
+                {"solver_tolerance", c.fluid.solver_tolerance},
+                {"solver_max_iterations", c.fluid.solver_max_iterations}};
   nlohmann::json run = {{"seed", c.run.seed},
                         {"max_time", c.run.max_time},
                         {"max_steps", c.run.max_steps},
@@ -726,6 +773,13 @@ std::string config_to_toml(const Config& c) {
   line("viscosity", num(c.fluid.viscosity));
   line("gravity", num(c.fluid.gravity));
   line("drag_area", toml_string(drag_area_name(c.fluid.drag_area)));
+  line("cell_size", num(c.fluid.cell_size));
+  line("column_height", num(c.fluid.column_height));
+  line("top_boundary", toml_string(top_name(c.fluid.top)));
+  line("voidage", toml_string(voidage_name(c.fluid.voidage)));
+  line("coupling_interval", std::to_string(c.fluid.coupling_interval));
+  line("solver_tolerance", num(c.fluid.solver_tolerance));
+  line("solver_max_iterations", std::to_string(c.fluid.solver_max_iterations));
   t += "\n[run]\n";
   line("seed", fmt::format("{}", c.run.seed));
   line("max_time", num(c.run.max_time));

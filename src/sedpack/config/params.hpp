@@ -13,6 +13,8 @@ namespace sedpack {
 enum class BaseKind { RandomLayer, Floor };
 enum class FluidModel { Quiescent, Stokes };
 enum class DragArea { Projected, Equivalent };
+enum class FluidTop { Lid, Open };
+enum class Voidage { None, DiFelice };
 
 struct DomainParams {
   double width = 0.1;   ///< [m] periodic width and depth of the box (x and y)  `domain.width`
@@ -43,6 +45,17 @@ struct FluidParams {
   double viscosity = 0.1;   ///< [Pa s]                                  `fluid.viscosity`
   double gravity = 9.81;    ///< [m/s^2] along -z; 0 = no gravity        `fluid.gravity`
   DragArea drag_area = DragArea::Projected;  ///< `fluid.drag_area`: "projected" | "equivalent"
+  // fluid.model = "stokes" only (docs/FLUID.md):
+  double cell_size = 0.0;      ///< [m] grid cell side, 0 = auto (about 2.5 d_v) `fluid.cell_size`
+  double column_height = 0.0;  ///< [m] grid height, 0 = domain.height     `fluid.column_height`
+  FluidTop top =
+      FluidTop::Lid;  ///< `fluid.top_boundary`: "lid" (no slip) | "open" (p = 0, no shear)
+  Voidage voidage = Voidage::None;            ///< `fluid.voidage`: "none" | "di_felice"
+  std::int64_t coupling_interval = 0;         ///< DEM steps per fluid update, 0 = adaptive
+                                              ///< `fluid.coupling_interval`
+  double solver_tolerance = 1e-8;             ///< relative residual of the pressure solve
+                                              ///< `fluid.solver_tolerance`
+  std::int64_t solver_max_iterations = 2000;  ///< `fluid.solver_max_iterations`
 };
 
 struct RunParams {

@@ -150,6 +150,7 @@ class Engine {
   [[nodiscard]] std::vector<Vec3>& floor_springs() { return floor_spring_; }
   [[nodiscard]] const std::vector<Vec3>& floor_springs() const { return floor_spring_; }
   [[nodiscard]] Fluid& fluid() { return fluid_; }
+  [[nodiscard]] const Fluid& fluid() const { return fluid_; }
   [[nodiscard]] const Timers& phase_timers() const { return timers_; }
   void reset_phase_timers() { timers_ = Timers{}; }
   void set_clock(double t, std::int64_t steps) {
@@ -188,6 +189,7 @@ class Engine {
     ar(floor_active_);
     ar(floor_fn_);
     ar(floor_ft_);
+    if constexpr (requires { fluid_.archive(ar); }) fluid_.archive(ar);  // a model with state
     std::uint8_t valid = forces_valid_ ? 1 : 0;
     ar(valid);
     forces_valid_ = valid != 0;
@@ -439,10 +441,13 @@ class Engine {
           const Vec3 dir = speed > 0.0 ? Vec3(rel / speed) : Vec3(Vec3::UnitZ());
           const double aperp = g_.shape[k].projected_area(os_[k].u, dir);
           const double area = s_.drag_area == DragArea::Projected ? aperp : drag_[k].ref_area;
-          beta_[k] = drag_beta(s_.fluid_density, s_.viscosity, speed, aperp, area, drag_[k]);
+          beta_[k] = fs.eps < 1.0 ? di_felice_beta(s_.fluid_density, s_.viscosity, speed, aperp,
+                                                   area, drag_[k], fs.eps)
+                                  : drag_beta(s_.fluid_density, s_.viscosity, speed, aperp, area,
+                                              drag_[k]);
           u_fluid_[k] = fs.u;
           T += gamma_[k] * fs.half_curl;
-          fluid_.deposit(static_cast<std::size_t>(k), beta_[k] * rel);
+          fluid_.deposit(static_cast<std::size_t>(k), beta_[k] * rel, beta_[k]);
         }
         f_ext_[k] = F;
         t_ext_[k] = T;

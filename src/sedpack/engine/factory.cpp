@@ -24,12 +24,26 @@ LinearSpringDashpot make_contact_law(const Config& cfg) {
 
 QuiescentEngine make_quiescent_engine(const Config& cfg, Grains g, double dt) {
   if (cfg.fluid.model != FluidModel::Quiescent) {
-    throw ConfigError(
-        "fluid.model = \"stokes\" is not available in this version (use \"quiescent\")");
+    throw ConfigError("make_quiescent_engine: fluid.model is not \"quiescent\"");
   }
   const EngineSettings s = make_engine_settings(cfg, dt);
   return QuiescentEngine(std::move(g), s, make_contact_law(cfg),
                          QuiescentFluid(cfg.fluid.density, s.gravity));
+}
+
+StokesEngine make_stokes_engine(const Config& cfg, Grains g, double dt) {
+  if (cfg.fluid.model != FluidModel::Stokes) {
+    throw ConfigError("make_stokes_engine: fluid.model is not \"stokes\"");
+  }
+  StokesSettings fs;
+  try {
+    fs = make_stokes_settings(cfg);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(e.what());
+  }
+  const EngineSettings s = make_engine_settings(cfg, dt);
+  StokesFluid fluid(fs, g);
+  return StokesEngine(std::move(g), s, make_contact_law(cfg), std::move(fluid));
 }
 
 }  // namespace sedpack

@@ -4,16 +4,21 @@
 
 #include "sedpack/config/params.hpp"
 #include "sedpack/engine/engine.hpp"
+#include "sedpack/fluid/stokes.hpp"
 
 namespace sedpack {
 
 using QuiescentEngine = Engine<LinearSpringDashpot, QuiescentFluid>;
+using StokesEngine = Engine<LinearSpringDashpot, StokesFluid>;
 
 /// Engine settings from the config (box, gravity, fluid, skin) and the chosen time step.
 EngineSettings make_engine_settings(const Config& cfg, double dt);
 /// The contact law of the config (SPEC section 2 parameters).
 LinearSpringDashpot make_contact_law(const Config& cfg);
-/// The engine for fluid.model = "quiescent". Throws ConfigError for a model not available.
+/// The engine for fluid.model = "quiescent". Throws ConfigError for another model.
 QuiescentEngine make_quiescent_engine(const Config& cfg, Grains g, double dt);
+/// The engine for fluid.model = "stokes" (the grid from the [fluid] keys, docs/FLUID.md). Throws
+/// ConfigError for another model or a grid that cannot work.
+StokesEngine make_stokes_engine(const Config& cfg, Grains g, double dt);
 
 }  // namespace sedpack

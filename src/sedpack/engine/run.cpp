@@ -60,8 +60,9 @@ struct DriverState {
   }
 };
 
+template <class E>
 void write_checkpoint(const fs::path& dir, const Config& cfg, DriverState ds, double wall_now,
-                      QuiescentEngine& e) {
+                      E& e) {
   ds.wall_before = wall_now;
   write_file_atomically(dir / kCheckpointFile, [&](std::ostream& os) {
     ArchiveWriter ar(os);
@@ -74,9 +75,11 @@ void write_checkpoint(const fs::path& dir, const Config& cfg, DriverState ds, do
   });
 }
 
+/// The run loop, for any engine instantiation (QuiescentEngine, StokesEngine).
+template <class E>
 class Driver {
  public:
-  Driver(Config cfg, QuiescentEngine engine, DriverState ds, RunOptions opt, bool resumed)
+  Driver(Config cfg, E engine, DriverState ds, RunOptions opt, bool resumed)
       : cfg_(std::move(cfg)),
         e_(std::move(engine)),
         ds_(ds),
@@ -142,12 +145,10 @@ class Driver {
         e_.step();
       } catch (const SimulationError& ex) {
         // The engine names the grain and the step; add what is left to continue from.
-        throw SimulationError(fmt::format(
-            "{}; {}", ex.what(),
-            ckpt_step_ >= 0
-                ? fmt::format("the last good checkpoint (step {}, t = {:.6g} s) is kept in {}",
-                              ckpt_step_, ckpt_time_, (dir / kCheckpointFile).string())
-                : std::string("no checkpoint had been written yet")));
+        throw SimulationError(fmt::format("{}; {}", ex.what(), checkpoint_note()));
+      } catch (const FluidSolveError& ex) {
+        throw SimulationError(fmt::format("{} at step {} (t = {:.6g} s); {}", ex.what(), e_.steps(),
+                                          e_.time(), checkpoint_note()));
       }
       const std::int64_t s = e_.steps();
       if (s % n_series == 0) {
@@ -201,6 +202,13 @@ class Driver {
 
  private:
   static double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+  [[nodiscard]] std::string checkpoint_note() const {
+    return ckpt_step_ >= 0
+               ? fmt::format("the last good checkpoint (step {}, t = {:.6g} s) is kept in {}",
+                             ckpt_step_, ckpt_time_, (opt_.out_dir / kCheckpointFile).string())
+               : std::string("no checkpoint had been written yet");
+  }
 
   void emit_series(SeriesWriter& series, const StepDiagnostics& d) {
     const double row[] = {e_.time(),
@@ -263,12 +271,19 @@ class Driver {
     j["threads"] = omp_get_max_threads();
     j["n_grains_total"] = r.n_grains;
     j["pair_list_builds"] = e_.pairs().builds;
+    if constexpr (requires { e_.fluid().updates(); }) {
+      const auto& f = e_.fluid();
+      j["fluid"] = {{"grid", {f.grid().nx, f.grid().ny, f.grid().nz}},
+                    {"cell_size", f.grid().h},
+                    {"updates", f.updates()},
+                    {"wall_seconds_this_session", f.seconds()}};
+    }
     j["config"] = config_to_json(cfg_);
     write_file_atomically(dir / "summary.json", [&](std::ostream& os) { os << j.dump(2) << "\n"; });
   }
 
   Config cfg_;
-  QuiescentEngine e_;
+  E e_;
   DriverState ds_;
   RunOptions opt_;
   bool resumed_;
@@ -336,7 +351,12 @@ RunResult run_simulation(const Config& cfg, const RunOptions& options) {
         g.size(), std::count(g.fixed.begin(), g.fixed.end(), 1), ds.dt, ds.contact_time,
         omp_get_max_threads(), options.out_dir.string()));
   }
-  Driver d(cfg, make_quiescent_engine(cfg, std::move(g), ds.dt), ds, options, false);
+  if (cfg.fluid.model == FluidModel::Stokes) {
+    Driver<StokesEngine> d(cfg, make_stokes_engine(cfg, std::move(g), ds.dt), ds, options, false);
+    return d.run();
+  }
+  Driver<QuiescentEngine> d(cfg, make_quiescent_engine(cfg, std::move(g), ds.dt), ds, options,
+                            false);
   return d.run();
 }
 
@@ -385,17 +405,22 @@ RunResult resume_simulation(const fs::path& dir, const std::vector<std::string>&
   Grains g;
   archive_grains(ar, g);
   is.seekg(pos);
-  QuiescentEngine e = make_quiescent_engine(cfg, std::move(g), ds.dt);
-  e.archive(ar);
   options.out_dir = dir;
-  if (!options.quiet) {
-    (options.log ? options.log
-                 : [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); })(
-        fmt::format("sedpack run --resume: continuing {} from t = {:.6g} s (step {})", dir.string(),
-                    e.time(), e.steps()));
+  const auto go = [&](auto e) {
+    e.archive(ar);
+    if (!options.quiet) {
+      (options.log ? options.log
+                   : [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); })(
+          fmt::format("sedpack run --resume: continuing {} from t = {:.6g} s (step {})",
+                      dir.string(), e.time(), e.steps()));
+    }
+    Driver<decltype(e)> d(cfg, std::move(e), ds, options, true);
+    return d.run();
+  };
+  if (cfg.fluid.model == FluidModel::Stokes) {
+    return go(make_stokes_engine(cfg, std::move(g), ds.dt));
   }
-  Driver d(cfg, std::move(e), ds, options, true);
-  return d.run();
+  return go(make_quiescent_engine(cfg, std::move(g), ds.dt));
 }
 
 }  // namespace sedpack

@@ -3,7 +3,8 @@
 // buoyancy) and half the vorticity, and receives back the drag each grain feels (two-way
 // coupling). Models are compile-time policies (the FluidModelPolicy concept): the engine is
 // instantiated once per run for the chosen model. To add a model, write a class with these
-// three members, save its state in Engine::archive, and dispatch to it in engine/factory.cpp
+// three members, give it an archive(ar) member for its state (Engine::archive calls it when it
+// exists), and dispatch to it in engine/factory.cpp
 // and engine/run.cpp (see ARCHITECTURE.md).
 #pragma once
 
@@ -18,6 +19,9 @@ struct FluidSample {
   Vec3 u = Vec3::Zero();          ///< fluid velocity [m/s]
   Vec3 grad_p = Vec3::Zero();     ///< total pressure gradient [Pa/m]
   Vec3 half_curl = Vec3::Zero();  ///< (curl u) / 2 [1/s]
+  /// Fluid volume fraction for the voidage correction of the drag (Di Felice, drag.hpp);
+  /// 1 = no correction (the single-grain drag law).
+  double eps = 1.0;
 };
 
 template <class F>
@@ -25,7 +29,8 @@ concept FluidModelPolicy = requires(F f, const F cf, const Grains& g, std::size_
                                     double dt) {
   {f.begin_step(g, dt)};                             // update the fluid from the grains
   { cf.sample(k, v) } -> std::same_as<FluidSample>;  // fluid state at grain k, position v
-  {f.deposit(k, v)};                                 // drag on grain k (reaction goes to the fluid)
+  // drag beta (u - v) on grain k and its coefficient beta (the reaction goes to the fluid)
+  {f.deposit(k, v, dt)};
 };
 
 /// Fluid at rest with hydrostatic pressure: u = 0, grad p = rho_f g (g the gravity vector,
@@ -39,7 +44,7 @@ class QuiescentFluid {
     s.grad_p = grad_p_;
     return s;
   }
-  void deposit(std::size_t /*k*/, const Vec3& /*drag*/) {}
+  void deposit(std::size_t /*k*/, const Vec3& /*drag*/, double /*beta*/) {}
 
  private:
   Vec3 grad_p_;

@@ -54,6 +54,24 @@ struct DragShape {
   return 0.5 * area * (viscous + mixed + inertial);
 }
 
+/// The Di Felice (Int. J. Multiphase Flow 20 (1994) 153) voidage correction of the drag in a
+/// suspension of fluid volume fraction eps: F = 1/2 rho_f C_D(Re_eps) A (eps |w|) (eps w)
+/// eps^(-chi), Re_eps = rho_f eps |w| d_v / eta, chi = 3.7 - 0.65 exp(-(1.5 - log10 Re_eps)^2 / 2).
+/// As F = beta (u - v): beta = eps^(1 - chi) beta_0(eps |w|), beta_0 the single-grain drag_beta.
+/// In the Stokes regime it gives Richardson-Zaki hindered settling with n = chi + 1 = 4.7
+/// (docs/FLUID.md); eps = 1 gives drag_beta exactly.
+[[nodiscard]] inline double di_felice_beta(double rho_f, double eta, double speed, double a_perp,
+                                           double area, const DragShape& d, double eps) {
+  const double se = eps * speed;
+  const double re = rho_f * se * d.dv / eta;
+  double chi = 3.7;
+  if (re > 0.0 && std::isfinite(re)) {
+    const double l = 1.5 - std::log10(re);
+    chi = 3.7 - 0.65 * std::exp(-0.5 * l * l);
+  }
+  return std::pow(eps, 1.0 - chi) * drag_beta(rho_f, eta, se, a_perp, area, d);
+}
+
 /// (1 - exp(-x)) / x, = 1 at x = 0: the exact factor for a linear-drag kick (Engine::kick in
 /// engine/engine.hpp).
 [[nodiscard]] inline double relax_factor(double x) {
