@@ -202,8 +202,9 @@ TEST(StokesSettledBed, ReachesHydrostaticEquilibrium) {
 }
 
 // A uniform suspension settling in a closed box: the upward fluid flux through every horizontal
-// plane balances the grains' downward volume flux there (zero net volume flux), the grains' flux
-// computed from their velocities and exact cross-sections at the plane.
+// plane balances the grains' downward volume flux there (zero net volume flux): within 15 % of the
+// instantaneous flux from the grains' velocities and exact cross-sections at the plane, and to
+// solver tolerance of the solid volume's growth below the plane between two fluid updates.
 TEST(StokesSuspension, UpwardFluidFlowBalancesTheGrainsDownwardFlux) {
   Config c = stokes_config(0.03, 0.01, 0.08, 0.1);
   Grains g;
@@ -246,4 +247,25 @@ TEST(StokesSuspension, UpwardFluidFlowBalancesTheGrainsDownwardFlux) {
   }
   ASSERT_GT(scale, 1e-7);  // the grains are settling
   EXPECT_LT(worst, 0.15 * scale);
+
+  // To solver tolerance: the fluid flux through each plane at an update equals the growth rate
+  // of the solid volume below the plane between the last two updates (exact slab volumes of the
+  // grains at the update times; positions do not change after the update within a step).
+  const auto below = [&](double z) {
+    double v = 0.0;
+    for (std::size_t n = 0; n < gr.size(); ++n) {
+      v += sh.slab_volume(long_axis(gr.q[n]), gr.x[n].z(), -1e9, z);
+    }
+    return v;
+  };
+  std::vector<double> v1;
+  for (int k = 1; k <= 7; ++k) v1.push_back(below(k * 0.01));
+  const double t1 = e.time();
+  const auto u1 = f.updates();
+  while (e.fluid().updates() == u1) e.step();
+  const double t2 = e.time();
+  for (int k = 1; k <= 7; ++k) {
+    const double rate = (below(k * 0.01) - v1[k - 1]) / (t2 - t1);
+    EXPECT_NEAR(f.fluid_flux(k), rate, 1e-7 * scale) << "plane " << k;
+  }
 }
