@@ -57,6 +57,7 @@ void expect_identical(const Config& x, const Config& y) {
   EXPECT_EQ(x.fluid.coupling_interval, y.fluid.coupling_interval);
   EXPECT_BITS(x.fluid.solver_tolerance, y.fluid.solver_tolerance);
   EXPECT_EQ(x.fluid.solver_max_iterations, y.fluid.solver_max_iterations);
+  EXPECT_EQ(x.fluid.smoothing, y.fluid.smoothing);
   EXPECT_EQ(x.run.seed, y.run.seed);
   EXPECT_BITS(x.run.max_time, y.run.max_time);
   EXPECT_EQ(x.run.max_steps, y.run.max_steps);
@@ -394,6 +395,7 @@ TEST(Config, TomlRoundTripIsExact) {
   c.fluid.coupling_interval = 17;
   c.fluid.solver_tolerance = 3.0e-9 / 7.0;
   c.fluid.solver_max_iterations = 1234;
+  c.fluid.smoothing = 3;
   c.run.seed = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
   c.run.max_time = 12345.678901234567;
   c.run.max_steps = 9007199254740993LL;  // 2^53 + 1: not representable as a double

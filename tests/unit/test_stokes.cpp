@@ -259,3 +259,37 @@ TEST(DiFelice, ReducesToTheSingleGrainLawAndHasTheLowReynoldsExponent) {
   EXPECT_NEAR(newton, std::pow(0.5, 2.0 - 3.7), 1e-12 * newton);
   EXPECT_TRUE(std::isfinite(di_felice_beta(1000, 0.1, 0.0, A, A, d, 0.5)));
 }
+
+// fluid.smoothing: each pass moves 1/8 of a cell's solid volume to each lateral neighbour; every
+// layer keeps its exact total.
+TEST(StokesEps, LateralSmoothingKeepsEveryLayerTotal) {
+  StokesSettings s = box(5, 5, 0.01);
+  s.smoothing = 1;
+  Grains one;
+  one.add(0, Spheroid::from_equivalent_radius(2e-3, 1.0), 2700.0, Vec3(0.025, 0.025, 0.025),
+          Quat::Identity(), false);
+  StokesFluid f(s, one);
+  f.update_now(one, 1e-3);
+  const double v = one.shape[0].volume(), vc = 1e-6;
+  const auto solid = [&](int i, int j, int k) { return (1.0 - f.eps(i, j, k)) * vc; };
+  EXPECT_NEAR(solid(2, 2, 2), 0.5 * v, 1e-12 * v);
+  for (const auto& [i, j] : {std::pair{1, 2}, std::pair{3, 2}, std::pair{2, 1}, std::pair{2, 3}}) {
+    EXPECT_NEAR(solid(i, j, 2), 0.125 * v, 1e-12 * v);
+  }
+  EXPECT_NEAR(solid(1, 1, 2), 0.0, 1e-12 * v);
+  // random grains, 3 passes: layer totals unchanged
+  s.smoothing = 3;
+  Grains g = random_grains(80, 0.05, 0.0, 0.05, 9, 0.6);
+  StokesFluid fs(s, g);
+  fs.update_now(g, 1e-3);
+  std::vector<double> raw;
+  fs.solid_volume(g, raw);
+  for (int k = 0; k < 5; ++k) {
+    double a = 0.0, b = 0.0;
+    for (int c = 25 * k; c < 25 * (k + 1); ++c) {
+      a += raw[c];
+      b += (1.0 - fs.eps_field()[c]) * vc;
+    }
+    EXPECT_NEAR(a, b, 1e-12 * vc) << "layer " << k;
+  }
+}

@@ -270,6 +270,8 @@ void apply_key(Config& c, const std::string& key, const toml::node& n, const Sit
     c.fluid.solver_tolerance = read_number(n, key, site, Interval{0.0, false, 1e-2, true}, "");
   } else if (key == "fluid.solver_max_iterations") {
     c.fluid.solver_max_iterations = read_integer(n, key, site, 1, 1'000'000);
+  } else if (key == "fluid.smoothing") {
+    c.fluid.smoothing = read_integer(n, key, site, 0, 100);
     // [run]
   } else if (key == "run.seed") {
     // TOML integers are signed 64-bit, so the seed range is [0, 2^63 - 1].
@@ -576,6 +578,7 @@ const std::vector<std::string>& config_keys() {
       "fluid.coupling_interval",
       "fluid.solver_tolerance",
       "fluid.solver_max_iterations",
+      "fluid.smoothing",
       "run.seed",
       "run.max_time",
       "run.max_steps",
@@ -713,7 +716,8 @@ nlohmann::json config_to_json(const Config& c) {
                 {"voidage", voidage_name(c.fluid.voidage)},
                 {"coupling_interval", c.fluid.coupling_interval},
                 {"solver_tolerance", c.fluid.solver_tolerance},
-                {"solver_max_iterations", c.fluid.solver_max_iterations}};
+                {"solver_max_iterations", c.fluid.solver_max_iterations},
+                {"smoothing", c.fluid.smoothing}};
   nlohmann::json run = {{"seed", c.run.seed},
                         {"max_time", c.run.max_time},
                         {"max_steps", c.run.max_steps},
@@ -780,6 +784,7 @@ std::string config_to_toml(const Config& c) {
   line("coupling_interval", std::to_string(c.fluid.coupling_interval));
   line("solver_tolerance", num(c.fluid.solver_tolerance));
   line("solver_max_iterations", std::to_string(c.fluid.solver_max_iterations));
+  line("smoothing", std::to_string(c.fluid.smoothing));
   t += "\n[run]\n";
   line("seed", fmt::format("{}", c.run.seed));
   line("max_time", num(c.run.max_time));

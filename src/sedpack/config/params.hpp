@@ -56,6 +56,7 @@ struct FluidParams {
   double solver_tolerance = 1e-8;             ///< relative residual of the pressure solve
                                               ///< `fluid.solver_tolerance`
   std::int64_t solver_max_iterations = 2000;  ///< `fluid.solver_max_iterations`
+  std::int64_t smoothing = 0;  ///< lateral smoothing passes of eps, 0 = none `fluid.smoothing`
 };
 
 struct RunParams {

@@ -91,6 +91,7 @@ StokesSettings make_stokes_settings(const Config& cfg) {
   s.coupling_interval = static_cast<int>(cfg.fluid.coupling_interval);
   s.tolerance = cfg.fluid.solver_tolerance;
   s.max_iterations = static_cast<int>(cfg.fluid.solver_max_iterations);
+  s.smoothing = static_cast<int>(cfg.fluid.smoothing);
   return s;
 }
 
@@ -293,8 +294,28 @@ void StokesFluid::solid_volume(const Grains& g, std::vector<double>& out) const 
   }
 }
 
+void StokesFluid::smooth_laterally(std::vector<double>& v) {
+  // One pass: v += (1/8) sum over the 4 lateral neighbours of (v_m - v). Periodic in x and y, so
+  // every layer keeps its total exactly (up to rounding): the slab volumes per layer stay exact.
+  const StokesGrid& G = s_.grid;
+  std::vector<double>& t = rhs_;  // scratch, overwritten later by the projection
+  for (int k = 0; k < G.nz; ++k) {
+    for (int j = 0; j < G.ny; ++j) {
+      const int jm = j == 0 ? G.ny - 1 : j - 1, jp = j + 1 == G.ny ? 0 : j + 1;
+      for (int i = 0; i < G.nx; ++i) {
+        const int im = i == 0 ? G.nx - 1 : i - 1, ip = i + 1 == G.nx ? 0 : i + 1;
+        const double c = v[cell(i, j, k)];
+        t[cell(i, j, k)] = c + 0.125 * ((v[cell(im, j, k)] - c) + (v[cell(ip, j, k)] - c) +
+                                        (v[cell(i, jm, k)] - c) + (v[cell(i, jp, k)] - c));
+      }
+    }
+  }
+  std::copy(t.begin(), t.end(), v.begin());
+}
+
 void StokesFluid::compute_eps(const Grains& g) {
   solid_volume(g, solid_);
+  for (int pass = 0; pass < s_.smoothing; ++pass) smooth_laterally(solid_);
   for (std::size_t c = 0; c < solid_.size(); ++c) {
     eps_new_[c] = std::max(1.0 - solid_[c] / vcell_, s_.min_eps);
   }

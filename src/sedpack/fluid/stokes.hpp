@@ -64,6 +64,7 @@ struct StokesSettings {
   double tolerance = 1e-8;    ///< relative residual of the pressure solve
   int max_iterations = 2000;  ///< of the pressure solve
   double min_eps = 0.2;       ///< floor on eps in the fluid equations (dense contacts)
+  int smoothing = 0;          ///< lateral smoothing passes of the solid volume (fluid.smoothing)
   /// Imposed mean pressure gradient (horizontal), part of the total grad p the grains and the
   /// fluid feel; zero in runs (tests use it to drive a flow through a fixed bed).
   Vec3 imposed_grad_p = Vec3::Zero();
@@ -128,8 +129,11 @@ class StokesFluid {
   [[nodiscard]] double uz(int i, int j, int k) const { return uz_[zface(i, j, k)]; }
   /// Dynamic pressure gradient at the z faces (total minus rho_f g).
   [[nodiscard]] double grad_pz(int i, int j, int k) const { return gpz_[zface(i, j, k)]; }
-  /// Solid volume of every cell from grains (exact slab volumes, bilinear lateral weights).
+  /// Solid volume of every cell from grains (exact slab volumes, bilinear lateral weights;
+  /// without the optional smoothing).
   void solid_volume(const Grains& g, std::vector<double>& out) const;
+  /// eps of the last update, per cell (with the smoothing and the floor min_eps).
+  [[nodiscard]] const std::vector<double>& eps_field() const { return eps_; }
   /// The fluid state interpolated at a point (the same weights as for a grain there).
   [[nodiscard]] FluidSample interpolate(const Vec3& x) const;
   /// The reaction impulse [N s] the grains have handed to the fluid since the last update (minus
@@ -172,6 +176,7 @@ class StokesFluid {
   void advance(const Grains& g, double dt_f);
   void update_samples(const Grains& g);
   void compute_eps(const Grains& g);
+  void smooth_laterally(std::vector<double>& v);
   void solve_pressure(double dt_f);
   void apply_A(const std::vector<double>& x, std::vector<double>& y) const;
   void precondition(const std::vector<double>& r, std::vector<double>& z);
