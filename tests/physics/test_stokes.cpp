@@ -230,6 +230,8 @@ TEST(StokesSuspension, UpwardFluidFlowBalancesTheGrainsDownwardFlux) {
   while (e.fluid().updates() == u0) e.step();
   const StokesFluid& f = e.fluid();
   const Grains& gr = e.grains();
+  std::printf("fluid updates %lld, last pressure solve %lld CG iterations\n",
+              static_cast<long long>(f.updates()), static_cast<long long>(f.last_iterations()));
   double worst = 0.0, scale = 0.0;
   for (int k = 3; k <= 6; ++k) {  // planes inside the suspension
     const double z = k * 0.01;
