@@ -2,8 +2,8 @@
 // config layer; the engine receives only resolved parameter structs.
 //
 // Exit codes: 0 success, 1 internal error, 2 bad input (config, CSV, command line),
-// 3 the simulation failed (non-finite state, runaway overlap, fluid solver failure), 130 interrupted
-// (Ctrl-C).
+// 3 the simulation failed (non-finite state, runaway overlap, fluid solver failure), 130
+// interrupted (Ctrl-C).
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <spawn.h>

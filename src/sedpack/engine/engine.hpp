@@ -441,10 +441,10 @@ class Engine {
           const Vec3 dir = speed > 0.0 ? Vec3(rel / speed) : Vec3(Vec3::UnitZ());
           const double aperp = g_.shape[k].projected_area(os_[k].u, dir);
           const double area = s_.drag_area == DragArea::Projected ? aperp : drag_[k].ref_area;
-          beta_[k] = fs.eps < 1.0 ? di_felice_beta(s_.fluid_density, s_.viscosity, speed, aperp,
-                                                   area, drag_[k], fs.eps)
-                                  : drag_beta(s_.fluid_density, s_.viscosity, speed, aperp, area,
-                                              drag_[k]);
+          beta_[k] = fs.eps < 1.0
+                         ? di_felice_beta(s_.fluid_density, s_.viscosity, speed, aperp, area,
+                                          drag_[k], fs.eps)
+                         : drag_beta(s_.fluid_density, s_.viscosity, speed, aperp, area, drag_[k]);
           u_fluid_[k] = fs.u;
           T += gamma_[k] * fs.half_curl;
           fluid_.deposit(static_cast<std::size_t>(k), beta_[k] * rel, beta_[k]);
