@@ -347,6 +347,39 @@ TEST_F(Sweep, RefusesACaseFolderHoldingAnotherConfig) {
   fs::remove_all(root);
 }
 
+TEST_F(Sweep, ResultsFromBeforeAKeyExistedMatchWhenTheSweepKeepsItsDefault) {
+  ASSERT_EQ(reference_rc_, kSweepOk);
+  // A finished case whose summary.json was written before fluid.cell_size existed (the key is
+  // removed from its config): the sweep keeps the default, so the results are reused. A sweep
+  // that sets the key to another value must refuse them, naming the key.
+  const fs::path root = scratch("older");
+  const fs::path sweep = write_sweep(root, 3000);
+  fs::create_directories(root / "out");
+  for (const auto& d : kDirs) {
+    fs::copy(ref_out() / d, root / "out" / d, fs::copy_options::recursive);
+  }
+  const fs::path summary = root / "out" / kDirs[2] / "summary.json";
+  nlohmann::json j = nlohmann::json::parse(slurp(summary));
+  ASSERT_TRUE(j["config"]["fluid"].contains("cell_size"));
+  j["config"]["fluid"].erase("cell_size");
+  spit(summary, j.dump(2));
+  const auto before = fs::last_write_time(summary);
+  ASSERT_EQ(run_sweep(options(sweep, root / "out")), kSweepOk);
+  EXPECT_EQ(fs::last_write_time(summary), before) << "the older case was run again";
+  EXPECT_EQ(slurp(root / "out" / kDirs[2] / "run.log").find("# sedpack sweep:", 1),
+            std::string::npos);
+
+  const fs::path other = write_sweep(root, 3000, "\"fluid.cell_size\" = 0.005\n");
+  try {
+    run_sweep(options(other, root / "out"));
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("fluid.cell_size"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("different config"), std::string::npos) << e.what();
+  }
+  fs::remove_all(root);
+}
+
 // ------------------------------------------------------------------------------------------------
 // Unit level: plan, aggregation, validation
 // ------------------------------------------------------------------------------------------------

@@ -269,17 +269,24 @@ void flatten_json(const json& j, const std::string& prefix, std::map<std::string
 }
 
 /// The first key (other than thread counts) where two configs differ, or "" when they agree.
+/// A key absent from `have` agrees when `want` holds its default value: results written by an
+/// earlier sedpack, before that key existed, were made with the behaviour its default keeps.
 std::string first_difference(const json& have, const json& want, std::string& have_v,
                              std::string& want_v) {
-  std::map<std::string, json> a, b;
+  std::map<std::string, json> a, b, defaults;
   flatten_json(have, "", a);
   flatten_json(want, "", b);
+  flatten_json(config_to_json(Config{}), "", defaults);
   std::set<std::string> keys;
   for (const auto& [k, v] : a) keys.insert(k);
   for (const auto& [k, v] : b) keys.insert(k);
   for (const auto& k : keys) {
     if (ignored_in_comparison(k)) continue;
     const auto ia = a.find(k), ib = b.find(k);
+    if (ia == a.end() && ib != b.end()) {
+      const auto id = defaults.find(k);
+      if (id != defaults.end() && id->second == ib->second) continue;
+    }
     const json va = ia == a.end() ? json() : ia->second;
     const json vb = ib == b.end() ? json() : ib->second;
     if (va != vb) {
