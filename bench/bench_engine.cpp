@@ -244,6 +244,7 @@ struct BedPairs {
   std::vector<double> lambda, radius;
   std::vector<double> h, rad;
   PeriodicXY box;
+  MinimumImage image;  // the engine's minimum image
   std::vector<std::uint8_t> pass;
 };
 
@@ -259,6 +260,7 @@ const BedPairs& bed_pairs() {
     BedPairs out;
     const Grains& gr = e.grains();
     out.box = s.box;
+    out.image = MinimumImage(s.box);
     for (std::size_t k = 0; k < gr.size(); ++k) {
       out.os.emplace_back(gr.shape[k], gr.x[k], long_axis(gr.q[k]));
       out.radius.push_back(gr.shape[k].bounding_radius());
@@ -276,7 +278,7 @@ const BedPairs& bed_pairs() {
 /// The same tests as the engine's pair loop, in the same order.
 bool mid_pass(const BedPairs& bp, std::size_t p, Vec3& d) {
   const auto a = bp.i[p], b = bp.j[p];
-  d = bp.box.minimum_image(bp.os[b].c - bp.os[a].c);
+  d = bp.image(bp.os[b].c - bp.os[a].c);
   const double rr = bp.radius[a] + bp.radius[b];
   return d.squaredNorm() < rr * rr && capsules_overlap(Vec3::Zero(), bp.os[a].u, bp.h[a], bp.rad[a],
                                                        d, bp.os[b].u, bp.h[b], bp.rad[b]);
@@ -312,7 +314,7 @@ void BM_BedPairsNarrow(benchmark::State& state) {
     for (const std::size_t p : survivors) {
       const auto a = bp.i[p], b = bp.j[p];
       OrientedSpheroid B = bp.os[b];
-      B.c = bp.os[a].c + bp.box.minimum_image(bp.os[b].c - bp.os[a].c);
+      B.c = bp.os[a].c + bp.image(bp.os[b].c - bp.os[a].c);
       const PWContact pw = perram_wertheim(bp.os[a], B, bp.lambda[p]);
       benchmark::DoNotOptimize(pw);
       touching += pw.touching;

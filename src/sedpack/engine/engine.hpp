@@ -128,6 +128,7 @@ class Engine {
         g_.angmom[k].setZero();
       }
     }
+    image_ = MinimumImage(s_.box);
     parallel_ = n >= kMinGrainsForThreads;
     os_.resize(n);
     f_ext_.assign(n, Vec3::Zero());
@@ -343,6 +344,7 @@ class Engine {
     fluid_.begin_step(g_, dt);
 #pragma omp parallel if (parallel_)
     {
+      const MinimumImage image = image_;  // a local copy: the pair loop's stores cannot alias it
 #pragma omp for schedule(static)
       for (std::int64_t k = 0; k < n; ++k) {
         // Shape scalars cached at construction (the same expressions, so the same bits).
@@ -358,7 +360,7 @@ class Engine {
         pair_active_[p] = 0;
         pair_overlap_[p] = 0.0;
         const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
-        const Vec3 d = s_.box.minimum_image(g_.x[b] - g_.x[a]);
+        const Vec3 d = image(g_.x[b] - g_.x[a]);
         const double rr = radius_[a] + radius_[b];
         const Capsule& ca = capsule_[a];
         const Capsule& cb = capsule_[b];
@@ -576,7 +578,7 @@ class Engine {
         kick_grain(k, hk);
         if (!drift_grain(k, hd)) bad = 1;
       }
-      if (have_ref && s_.box.minimum_image(g_.x[k] - pairs_.x_ref[k]).squaredNorm() > lim2) {
+      if (have_ref && image_(g_.x[k] - pairs_.x_ref[k]).squaredNorm() > lim2) {
         moved = 1;
       }
     }
@@ -631,6 +633,7 @@ class Engine {
   /// dominates); results are the same either way.
   static constexpr std::size_t kMinGrainsForThreads = 256;
   bool parallel_ = true;
+  MinimumImage image_;  ///< s_.box with cached reciprocal periods (the hot loops' minimum image)
   [[no_unique_address]] Timers timers_;
   Grains g_;
   EngineSettings s_;
