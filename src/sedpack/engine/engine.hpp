@@ -486,7 +486,9 @@ class Engine {
   }
 
   /// Exact kick over h of mobile grain k for m dv/dt = F + beta (u - v), beta frozen (and
-  /// likewise for rotation). Needs ensure_kick_factors(h).
+  /// likewise for rotation). Needs ensure_kick_factors(h). kStoreW = false skips the angular
+  /// velocity, for the first kick, whose drift overwrites it without reading it.
+  template <bool kStoreW = true>
   void kick_grain(std::int64_t k, double h) {
     const double im = inv_mass_[k];
     const double b = beta_[k];
@@ -495,7 +497,6 @@ class Engine {
     // Rotation, body frame: dL_c/dt = tau_c - gamma L_c / I_c.
     const Vec3 tb = g_.q[k].conjugate() * t_ext_[k];
     Vec3& L = g_.angmom[k];
-    const Vec3& I = g_.inertia[k];
     if (gamma_[k] > 0.0) {
       const Vec3& rate = kick_rate_[k];
       const Vec3& hf = kick_hf_[k];
@@ -505,7 +506,7 @@ class Engine {
     } else {
       L += h * tb;
     }
-    g_.w[k] = g_.q[k] * L.cwiseQuotient(I);
+    if constexpr (kStoreW) g_.w[k] = g_.q[k] * L.cwiseQuotient(g_.inertia[k]);
   }
 
   /// kick(h) and store_net_forces() in one pass.
@@ -575,7 +576,7 @@ class Engine {
 #pragma omp parallel for schedule(static) reduction(| : bad, moved) if (parallel_)
     for (std::int64_t k = 0; k < n; ++k) {
       if (!g_.fixed[k]) {
-        kick_grain(k, hk);
+        kick_grain<false>(k, hk);  // drift_grain sets w
         if (!drift_grain(k, hd)) bad = 1;
       }
       if (have_ref && image_(g_.x[k] - pairs_.x_ref[k]).squaredNorm() > lim2) {
