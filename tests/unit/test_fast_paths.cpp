@@ -9,6 +9,7 @@
 #include <random>
 
 #include "sedpack/contact/periodic.hpp"
+#include "sedpack/contact/perram_wertheim.hpp"
 
 using namespace sedpack;
 
@@ -20,6 +21,19 @@ double uniform(std::mt19937_64& rng, double lo, double hi) {
 
 bool same_bits(double a, double b) {
   return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+}
+
+bool same_bits(const Vec3& a, const Vec3& b) {
+  return same_bits(a.x(), b.x()) && same_bits(a.y(), b.y()) && same_bits(a.z(), b.z());
+}
+
+Vec3 random_unit(std::mt19937_64& rng) {
+  std::normal_distribution<double> g;
+  for (;;) {
+    const Vec3 v(g(rng), g(rng), g(rng));
+    const double n = v.norm();
+    if (n > 1e-6) return v / n;
+  }
 }
 
 // nearbyint_small is std::nearbyint (round to nearest, ties to even, sign kept) bit for bit for
@@ -81,7 +95,61 @@ TEST(FastMinimumImage, EqualsReferenceBitForBitAwayFromTies) {
     }
   }
   EXPECT_GT(equal, 290000);  // the 3 in 4 separations drawn away from the ties
-  EXPECT_GT(ties, 0);  // the tie branch was exercised
+  EXPECT_GT(ties, 0);        // the tie branch was exercised
+}
+
+// PW with exit_when_separated (the engine's pair loop) against the full solve (the reference):
+// over random pairs of the paper's grains from deep overlap to clear gaps, warm-started as in the
+// engine (from the previous "step", and cold), the early exit never declares a touching pair
+// apart; its F is a lower bound of the converged F and at least 1 + margin; every pair it does
+// not stop early gets the reference's result bit for bit (lambda, F, overlap, normal, point).
+TEST(FastPerramWertheim, SeparationExitNeverRejectsTouchingPairsAndIsOtherwiseBitwise) {
+  std::mt19937_64 rng(63);
+  PWSettings fast_settings;
+  fast_settings.exit_when_separated = true;
+  const double alphas[] = {0.3, 0.5, 0.6, 1.0};
+  const double rv = 2e-3;
+  std::int64_t exits = 0, touching = 0, apart_full = 0;
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) {
+    const Spheroid sA = Spheroid::from_equivalent_radius(rv, alphas[i % 4]);
+    const Spheroid sB = Spheroid::from_equivalent_radius(rv, alphas[(i / 4) % 4]);
+    const Vec3 uA = random_unit(rng), uB = random_unit(rng), e = random_unit(rng);
+    // Contact distance along e (F scales as |r|^2 along a fixed direction), then a distance from
+    // 0.8 to 1.15 times it, and a tenth of the pairs within 1e-9 of it (the borderline).
+    const OrientedSpheroid A0(sA, Vec3::Zero(), uA), B0(sB, e, uB);
+    const double tc = 1.0 / std::sqrt(perram_wertheim(A0, B0).F);
+    const double t =
+        tc * (i % 10 == 0 ? 1.0 + std::uniform_real_distribution<double>(-1e-9, 1e-9)(rng)
+                          : std::uniform_real_distribution<double>(0.8, 1.15)(rng));
+    const OrientedSpheroid A(sA, Vec3::Zero(), uA), B(sB, t * e, uB);
+    // The warm start: lambda* of the pair one step earlier (moved and turned a little), or none.
+    const Quat qB(Eigen::AngleAxisd(1e-3, random_unit(rng)));
+    const OrientedSpheroid Bp(sB, B.c + 1e-3 * sA.a * random_unit(rng), qB * uB);
+    const double guess = i % 7 == 0 ? -1.0 : perram_wertheim(A, Bp).lambda;
+    const PWContact ref = perram_wertheim(A, B, guess);
+    const PWContact got = perram_wertheim(A, B, guess, fast_settings);
+    ASSERT_EQ(got.touching, ref.touching) << "pair " << i;
+    touching += ref.touching;
+    apart_full += !ref.touching;
+    const bool same = same_bits(got.lambda, ref.lambda) && same_bits(got.F, ref.F) &&
+                      same_bits(got.overlap, ref.overlap) && same_bits(got.normal, ref.normal) &&
+                      same_bits(got.point, ref.point) && got.iterations == ref.iterations;
+    if (same) continue;
+    // Not the reference's result: it must be an early exit on a pair that is apart.
+    ++exits;
+    ASSERT_FALSE(ref.touching) << "pair " << i;
+    EXPECT_GE(got.F, 1.0 + PWSettings::kSeparationMargin) << "pair " << i;
+    EXPECT_LE(got.F, ref.F * (1.0 + 1e-14)) << "pair " << i;  // a lower bound of F
+    EXPECT_LE(got.iterations, ref.iterations) << "pair " << i;
+    EXPECT_GT(got.lambda, 0.0);
+    EXPECT_LT(got.lambda, 1.0);
+  }
+  std::printf("[ info ] %lld touching, %lld apart, of which %lld stopped early\n",
+              static_cast<long long>(touching), static_cast<long long>(apart_full),
+              static_cast<long long>(exits));
+  EXPECT_GT(touching, n / 4);
+  EXPECT_GT(exits, apart_full / 2);  // the exit does its job on most separated pairs
 }
 
 }  // namespace

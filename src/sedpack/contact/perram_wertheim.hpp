@@ -22,6 +22,15 @@ struct PWSettings {
   double step_tolerance = 1e-7;
   /// Iteration cap; the bracket halves at least every other iteration, so 100 is never reached.
   int max_iterations = 100;
+  /// Stop as soon as an iterate proves the grains apart: S(lambda) <= F for every lambda, so
+  /// S(lambda) >= 1 + kSeparationMargin at any iterate means F >= 1 (the margin covers the
+  /// rounding of S and of the converged F, both ~1e-15 relative). The result is then only
+  /// `touching = false`, F = that S (a lower bound of the contact function) and lambda = that
+  /// iterate (the warm start for the next step); the other fields keep their defaults. A touching
+  /// pair, or one that is never proven apart, runs exactly the same iteration as without it, so
+  /// its result is the same bit for bit. The engine's pair loop sets it (docs/PERFORMANCE.md).
+  bool exit_when_separated = false;
+  static constexpr double kSeparationMargin = 1e-10;
 };
 
 struct PWContact {
@@ -137,6 +146,15 @@ inline PWContact perram_wertheim(const OrientedSpheroid& A, const OrientedSphero
     const double al = g.alpha(va, vb), be = g.beta(va, vb);
     const double P = g.p * al, R = g.q * be;
     const double f = (r2 - P * va - R * vb) * g.is;  // r^T G^-1 r
+    if (settings.exit_when_separated) {
+      const double S = lam * (1.0 - lam) * f;
+      if (S >= 1.0 + PWSettings::kSeparationMargin) {
+        out.touching = false;
+        out.F = S;
+        out.lambda = lam;
+        return out;
+      }
+    }
     const double xx = (f - P * al - R * be) * g.is;  // |x|^2
     const double kb2 = kB * be * be, ka2 = kA * al * al;
     const double fp = -(dA2 * xx + kb2 - ka2);  // d/dl (r^T G^-1 r) = -x^T D x

@@ -372,7 +372,9 @@ class Engine {
         }
         OrientedSpheroid B = os_[b];
         B.c = g_.x[a] + d;
-        const PWContact pw = perram_wertheim(os_[a], B, pairs_.lambda[p]);
+        // Pairs proven apart stop early (kPairLoopPW): the 40 % of PW solves in a settled bed
+        // that end not touching cost one iteration instead of two or three.
+        const PWContact pw = perram_wertheim(os_[a], B, pairs_.lambda[p], kPairLoopPW);
         pairs_.lambda[p] = pw.lambda;
         if (!pw.touching) {
           pairs_.spring[p].setZero();
@@ -633,6 +635,8 @@ class Engine {
   /// Below this many grains a step is too short to share between threads (the fork/join cost
   /// dominates); results are the same either way.
   static constexpr std::size_t kMinGrainsForThreads = 256;
+  /// The pair loop's PW settings: the defaults, plus the exit for pairs proven apart.
+  static constexpr PWSettings kPairLoopPW{.exit_when_separated = true};
   bool parallel_ = true;
   MinimumImage image_;  ///< s_.box with cached reciprocal periods (the hot loops' minimum image)
   [[no_unique_address]] Timers timers_;
