@@ -15,6 +15,8 @@
 
 #include <omp.h>
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
@@ -355,44 +357,77 @@ class Engine {
       }
       lap_in_region(Phase::Shapes, t0);
       // ---- pair loop: broad (bounding spheres), mid (capsules), narrow (PW) phases ----
+      // In blocks of kPairBlock pairs, one phase at a time: the mid phase over the block's pairs
+      // lists the survivors, PW runs over those and lists the touching ones, the contact law runs
+      // over these. Each pair gets exactly the operations of a pair-by-pair loop (results are
+      // per pair, so the same bits); the pass/fail branches that a pair-by-pair loop mispredicts
+      // for about a third of the pairs become loop counts.
+      const std::int64_t nblocks = (np + kPairBlock - 1) / kPairBlock;
 #pragma omp for schedule(static)
-      for (std::int64_t p = 0; p < np; ++p) {
-        pair_active_[p] = 0;
-        pair_overlap_[p] = 0.0;
-        const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
-        const Vec3 d = image(g_.x[b] - g_.x[a]);
-        const double rr = radius_[a] + radius_[b];
-        const Capsule& ca = capsule_[a];
-        const Capsule& cb = capsule_[b];
-        if (d.squaredNorm() >= rr * rr ||
-            !capsules_overlap(Vec3::Zero(), os_[a].u, ca.half_length, ca.radius, d, os_[b].u,
-                              cb.half_length, cb.radius)) {
-          pairs_.spring[p].setZero();
-          continue;
+      for (std::int64_t blk = 0; blk < nblocks; ++blk) {
+        const std::int64_t p0 = blk * kPairBlock;
+        const int len = static_cast<int>(std::min<std::int64_t>(kPairBlock, np - p0));
+        std::int32_t cand[kPairBlock];
+        Vec3 cand_d[kPairBlock];
+        int nc = 0;
+        for (int m = 0; m < len; ++m) {
+          const std::int64_t p = p0 + m;
+          pair_active_[p] = 0;
+          pair_overlap_[p] = 0.0;
+          const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
+          const Vec3 d = image(g_.x[b] - g_.x[a]);
+          const double rr = radius_[a] + radius_[b];
+          const Capsule& ca = capsule_[a];
+          const Capsule& cb = capsule_[b];
+          const bool pass = d.squaredNorm() < rr * rr &&
+                            capsules_overlap(Vec3::Zero(), os_[a].u, ca.half_length, ca.radius, d,
+                                             os_[b].u, cb.half_length, cb.radius);
+          cand[nc] = static_cast<std::int32_t>(p);
+          cand_d[nc] = d;
+          nc += pass ? 1 : 0;
         }
-        OrientedSpheroid B = os_[b];
-        B.c = g_.x[a] + d;
-        // Pairs proven apart stop early (kPairLoopPW): the 40 % of PW solves in a settled bed
-        // that end not touching cost one iteration instead of two or three.
-        const PWContact pw = perram_wertheim(os_[a], B, pairs_.lambda[p], kPairLoopPW);
-        pairs_.lambda[p] = pw.lambda;
-        if (!pw.touching) {
-          pairs_.spring[p].setZero();
-          continue;
+        struct Touch {
+          std::int32_t p;
+          Vec3 normal, point, cb;
+          double overlap;
+        };
+        Touch touch[kPairBlock];
+        int nt = 0;
+        for (int m = 0; m < nc; ++m) {
+          const std::int32_t p = cand[m];
+          const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
+          OrientedSpheroid B = os_[b];
+          B.c = g_.x[a] + cand_d[m];
+          // Pairs proven apart stop early (kPairLoopPW): the 40 % of PW solves in a settled bed
+          // that end not touching cost one iteration instead of two or three.
+          const PWContact pw = perram_wertheim(os_[a], B, pairs_.lambda[p], kPairLoopPW);
+          pairs_.lambda[p] = pw.lambda;
+          touch[nt] = {p, pw.normal, pw.point, B.c, pw.overlap};
+          nt += pw.touching ? 1 : 0;
         }
-        const Vec3 ra = pw.point - g_.x[a];
-        const Vec3 rb = pw.point - B.c;
-        const Vec3 vrel = (g_.v[b] + g_.w[b].cross(rb)) - (g_.v[a] + g_.w[a].cross(ra));
-        const double meff = 1.0 / (inv_mass_[a] + inv_mass_[b]);
-        const ContactForce cf =
-            law_.evaluate(pw.normal, pw.overlap, vrel, meff, dt, pairs_.spring[p]);
-        pair_active_[p] = 1;
-        pair_force_[p] = cf.on_b;
-        pair_torque_a_[p] = ra.cross(-cf.on_b);
-        pair_torque_b_[p] = rb.cross(cf.on_b);
-        pair_fn_[p] = cf.fn;
-        pair_ft_[p] = cf.ft;
-        pair_overlap_[p] = pw.overlap / std::min(ca.radius, cb.radius);  // radius = a
+        for (int m = 0; m < nt; ++m) {
+          const Touch& tc = touch[m];
+          const std::int32_t p = tc.p;
+          const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
+          const Vec3 ra = tc.point - g_.x[a];
+          const Vec3 rb = tc.point - tc.cb;
+          const Vec3 vrel = (g_.v[b] + g_.w[b].cross(rb)) - (g_.v[a] + g_.w[a].cross(ra));
+          const double meff = 1.0 / (inv_mass_[a] + inv_mass_[b]);
+          const ContactForce cf =
+              law_.evaluate(tc.normal, tc.overlap, vrel, meff, dt, pairs_.spring[p]);
+          pair_active_[p] = 1;
+          pair_force_[p] = cf.on_b;
+          pair_torque_a_[p] = ra.cross(-cf.on_b);
+          pair_torque_b_[p] = rb.cross(cf.on_b);
+          pair_fn_[p] = cf.fn;
+          pair_ft_[p] = cf.ft;
+          pair_overlap_[p] = tc.overlap / std::min(capsule_[a].radius, capsule_[b].radius);
+        }
+        // The spring of a pair not in contact is reset (+0, as setZero()): a mask, no branch.
+        for (int m = 0; m < len; ++m) {
+          const std::int64_t p = p0 + m;
+          keep_if(pairs_.spring[p], pair_active_[p] != 0);
+        }
       }
       lap_in_region(Phase::PairLoop, t0);
       // ---- per-grain gather in fixed pair order, floor, body and fluid forces ----
@@ -635,6 +670,16 @@ class Engine {
   /// Below this many grains a step is too short to share between threads (the fork/join cost
   /// dominates); results are the same either way.
   static constexpr std::size_t kMinGrainsForThreads = 256;
+  /// Pairs per block of the pair loop (the block's lists live on the stack: ~10 KB).
+  static constexpr std::int64_t kPairBlock = 64;
+  /// v if keep, else +0 in every component (bit masks: no branch, and exactly what setZero()
+  /// stores).
+  static void keep_if(Vec3& v, bool keep) {
+    const std::uint64_t mask = 0 - static_cast<std::uint64_t>(keep);
+    for (int c = 0; c < 3; ++c) {
+      v[c] = std::bit_cast<double>(std::bit_cast<std::uint64_t>(v[c]) & mask);
+    }
+  }
   /// The pair loop's PW settings: the defaults, plus the exit for pairs proven apart.
   static constexpr PWSettings kPairLoopPW{.exit_when_separated = true};
   bool parallel_ = true;
