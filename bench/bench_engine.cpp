@@ -25,6 +25,9 @@
 // take ~1e6 steps), then with eta = 1 Pa s until the static criterion (SPEC section 1) holds for
 // 0.02 s (or 0.6 s of simulated time have passed). The velocities are zeroed in the cached file.
 //
+// BedFile/threads:T (only with --bed_file=particles.csv --bed_config=config.toml): the same
+// timing from any settled packing and its config, e.g. a quick-sweep case at alpha = 0.3.
+//
 // --fingerprint prints a hash of the state after fixed steps (1 and 2 threads) from the cached
 // bed and from a fresh random fill: the bitwise check used while optimising the engine.
 #include <benchmark/benchmark.h>
@@ -39,6 +42,7 @@
 #include <string>
 #include <vector>
 
+#include "sedpack/config/config.hpp"
 #include "sedpack/engine/factory.hpp"
 #include "sedpack/io/particles_csv.hpp"
 #include "sedpack/setup/initial_state.hpp"
@@ -51,6 +55,7 @@ namespace {
 using TimedEngine = Engine<LinearSpringDashpot, QuiescentFluid, PhaseTimers>;
 
 fs::path g_cache_dir = "cache";
+fs::path g_bed_file, g_bed_config;  // --bed_file / --bed_config (the BedFile benchmark)
 
 /// The case (a).
 Config bed_config() {
@@ -327,6 +332,40 @@ void BM_BedPairsNarrow(benchmark::State& state) {
   state.counters["items/s"] = benchmark::Counter(ns, benchmark::Counter::kIsIterationInvariantRate);
 }
 
+/// Any settled packing: --bed_file=particles.csv of a finished run and --bed_config=its
+/// config.toml (e.g. a quick-sweep case at alpha = 0.3), same warm-up and timing as Bed.
+void BM_BedFile(benchmark::State& state) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  const Config c = load_config(g_bed_config);
+  Grains g = read_particles_csv(g_bed_file, c.particles.density);
+  for (std::size_t k = 0; k < g.size(); ++k) {  // from rest, as the cached bed
+    g.v[k].setZero();
+    g.w[k].setZero();
+  }
+  g.sync_angmom_from_w();
+  const auto n = static_cast<double>(g.size());
+  const double dt = bed_dt(g, c);
+  TimedEngine e(std::move(g), make_engine_settings(c, dt), make_contact_law(c),
+                QuiescentFluid(c.fluid.density, Vec3(0.0, 0.0, -c.fluid.gravity)));
+  e.refresh_forces();
+  for (int k = 0; k < kWarmupSteps; ++k) e.step();
+  e.reset_phase_timers();
+  for (auto _ : state) {
+    e.step();
+  }
+  const double steps = static_cast<double>(state.iterations());
+  const StepDiagnostics d = e.diagnostics(SettleCriterion{});
+  state.counters["grain_steps/s"] =
+      benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["grains"] = n;
+  state.counters["contacts/grain"] = static_cast<double>(d.contacts) / n;
+  state.counters["pairs/grain"] = static_cast<double>(e.pairs().size()) / n;
+  const char* names[] = {"t_neighbour", "t_shapes", "t_pairs", "t_gather", "t_integrate"};
+  for (int p = 0; p < static_cast<int>(Phase::Count); ++p) {
+    state.counters[names[p]] = e.phase_timers().seconds[p] / steps;
+  }
+}
+
 BENCHMARK(BM_Bed)
     ->Name("Bed")
     ->ArgsProduct({{1000}, {1, 2}})
@@ -422,6 +461,10 @@ int main(int argc, char** argv) {
     const std::string a = argv[k];
     if (a.rfind("--cache_dir=", 0) == 0) {
       g_cache_dir = a.substr(12);
+    } else if (a.rfind("--bed_file=", 0) == 0) {
+      g_bed_file = a.substr(11);
+    } else if (a.rfind("--bed_config=", 0) == 0) {
+      g_bed_config = a.substr(13);
     } else if (a == "--fingerprint") {
       fp = true;
     } else {
@@ -429,6 +472,14 @@ int main(int argc, char** argv) {
     }
   }
   if (fp) return fingerprint();
+  if (!g_bed_file.empty() && !g_bed_config.empty()) {
+    benchmark::RegisterBenchmark("BedFile", BM_BedFile)
+        ->ArgsProduct({{1, 2}})
+        ->ArgNames({"threads"})
+        ->Iterations(4000)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
   int n = static_cast<int>(rest.size());
   benchmark::Initialize(&n, rest.data());
   if (benchmark::ReportUnrecognizedArguments(n, rest.data())) return 1;
