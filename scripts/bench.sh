@@ -10,6 +10,8 @@
 #        ending in _median)
 # Environment: BUILD_DIR (default ./build), SEDPACK_BUILD_JOBS (default nproc),
 #        BENCH_DEMO=1 also times the demo end to end (examples/demo.toml, `sedpack run`),
+#        BENCH_BED_FILE=particles.csv BENCH_BED_CONFIG=config.toml also times that settled
+#        packing (BedFile; e.g. a finished quick-sweep case at alpha = 0.3) -> engine_bedfile.csv,
 #        OMP_WAIT_POLICY (default passive here).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -33,6 +35,11 @@ echo "== scaling: 1e3, 1e4 and 1e5 grains"
 echo "== pair-loop phases"
 "$bin" "${common[@]}" --benchmark_filter='^BedPairs/' --benchmark_out="$out/engine_pairs.csv"
 
+if [[ -n "${BENCH_BED_FILE:-}" && -n "${BENCH_BED_CONFIG:-}" ]]; then
+  echo "== settled bed from $BENCH_BED_FILE"
+  "$bin" "${common[@]}" --bed_file="$BENCH_BED_FILE" --bed_config="$BENCH_BED_CONFIG" \
+    --benchmark_filter='^BedFile/' --benchmark_out="$out/engine_bedfile.csv"
+fi
 if [[ "${BENCH_DEMO:-0}" == "1" ]]; then
   echo "== (b) demo end to end"
   cmake --build "$build" -j "$jobs" --target sedpack
