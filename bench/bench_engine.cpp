@@ -25,6 +25,9 @@
 // take ~1e6 steps), then with eta = 1 Pa s until the static criterion (SPEC section 1) holds for
 // 0.02 s (or 0.6 s of simulated time have passed). The velocities are zeroed in the cached file.
 //
+// BedFile/threads:T (only with --bed_file=particles.csv --bed_config=config.toml): the same
+// timing from any settled packing and its config, e.g. a quick-sweep case at alpha = 0.3.
+//
 // --fingerprint prints a hash of the state after fixed steps (1 and 2 threads) from the cached
 // bed and from a fresh random fill: the bitwise check used while optimising the engine.
 #include <benchmark/benchmark.h>
@@ -39,6 +42,7 @@
 #include <string>
 #include <vector>
 
+#include "sedpack/config/config.hpp"
 #include "sedpack/engine/factory.hpp"
 #include "sedpack/io/particles_csv.hpp"
 #include "sedpack/setup/initial_state.hpp"
@@ -51,6 +55,7 @@ namespace {
 using TimedEngine = Engine<LinearSpringDashpot, QuiescentFluid, PhaseTimers>;
 
 fs::path g_cache_dir = "cache";
+fs::path g_bed_file, g_bed_config;  // --bed_file / --bed_config (the BedFile benchmark)
 
 /// The case (a).
 Config bed_config() {
@@ -244,6 +249,7 @@ struct BedPairs {
   std::vector<double> lambda, radius;
   std::vector<double> h, rad;
   PeriodicXY box;
+  MinimumImage image;  // the engine's minimum image
   std::vector<std::uint8_t> pass;
 };
 
@@ -259,6 +265,7 @@ const BedPairs& bed_pairs() {
     BedPairs out;
     const Grains& gr = e.grains();
     out.box = s.box;
+    out.image = MinimumImage(s.box);
     for (std::size_t k = 0; k < gr.size(); ++k) {
       out.os.emplace_back(gr.shape[k], gr.x[k], long_axis(gr.q[k]));
       out.radius.push_back(gr.shape[k].bounding_radius());
@@ -276,7 +283,7 @@ const BedPairs& bed_pairs() {
 /// The same tests as the engine's pair loop, in the same order.
 bool mid_pass(const BedPairs& bp, std::size_t p, Vec3& d) {
   const auto a = bp.i[p], b = bp.j[p];
-  d = bp.box.minimum_image(bp.os[b].c - bp.os[a].c);
+  d = bp.image(bp.os[b].c - bp.os[a].c);
   const double rr = bp.radius[a] + bp.radius[b];
   return d.squaredNorm() < rr * rr && capsules_overlap(Vec3::Zero(), bp.os[a].u, bp.h[a], bp.rad[a],
                                                        d, bp.os[b].u, bp.h[b], bp.rad[b]);
@@ -312,7 +319,7 @@ void BM_BedPairsNarrow(benchmark::State& state) {
     for (const std::size_t p : survivors) {
       const auto a = bp.i[p], b = bp.j[p];
       OrientedSpheroid B = bp.os[b];
-      B.c = bp.os[a].c + bp.box.minimum_image(bp.os[b].c - bp.os[a].c);
+      B.c = bp.os[a].c + bp.image(bp.os[b].c - bp.os[a].c);
       const PWContact pw = perram_wertheim(bp.os[a], B, bp.lambda[p]);
       benchmark::DoNotOptimize(pw);
       touching += pw.touching;
@@ -323,6 +330,40 @@ void BM_BedPairsNarrow(benchmark::State& state) {
   state.counters["fraction"] =
       static_cast<double>(touching) / (ns * static_cast<double>(state.iterations()));
   state.counters["items/s"] = benchmark::Counter(ns, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+/// Any settled packing: --bed_file=particles.csv of a finished run and --bed_config=its
+/// config.toml (e.g. a quick-sweep case at alpha = 0.3), same warm-up and timing as Bed.
+void BM_BedFile(benchmark::State& state) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  const Config c = load_config(g_bed_config);
+  Grains g = read_particles_csv(g_bed_file, c.particles.density);
+  for (std::size_t k = 0; k < g.size(); ++k) {  // from rest, as the cached bed
+    g.v[k].setZero();
+    g.w[k].setZero();
+  }
+  g.sync_angmom_from_w();
+  const auto n = static_cast<double>(g.size());
+  const double dt = bed_dt(g, c);
+  TimedEngine e(std::move(g), make_engine_settings(c, dt), make_contact_law(c),
+                QuiescentFluid(c.fluid.density, Vec3(0.0, 0.0, -c.fluid.gravity)));
+  e.refresh_forces();
+  for (int k = 0; k < kWarmupSteps; ++k) e.step();
+  e.reset_phase_timers();
+  for (auto _ : state) {
+    e.step();
+  }
+  const double steps = static_cast<double>(state.iterations());
+  const StepDiagnostics d = e.diagnostics(SettleCriterion{});
+  state.counters["grain_steps/s"] =
+      benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["grains"] = n;
+  state.counters["contacts/grain"] = static_cast<double>(d.contacts) / n;
+  state.counters["pairs/grain"] = static_cast<double>(e.pairs().size()) / n;
+  const char* names[] = {"t_neighbour", "t_shapes", "t_pairs", "t_gather", "t_integrate"};
+  for (int p = 0; p < static_cast<int>(Phase::Count); ++p) {
+    state.counters[names[p]] = e.phase_timers().seconds[p] / steps;
+  }
 }
 
 BENCHMARK(BM_Bed)
@@ -420,6 +461,10 @@ int main(int argc, char** argv) {
     const std::string a = argv[k];
     if (a.rfind("--cache_dir=", 0) == 0) {
       g_cache_dir = a.substr(12);
+    } else if (a.rfind("--bed_file=", 0) == 0) {
+      g_bed_file = a.substr(11);
+    } else if (a.rfind("--bed_config=", 0) == 0) {
+      g_bed_config = a.substr(13);
     } else if (a == "--fingerprint") {
       fp = true;
     } else {
@@ -427,6 +472,14 @@ int main(int argc, char** argv) {
     }
   }
   if (fp) return fingerprint();
+  if (!g_bed_file.empty() && !g_bed_config.empty()) {
+    benchmark::RegisterBenchmark("BedFile", BM_BedFile)
+        ->ArgsProduct({{1, 2}})
+        ->ArgNames({"threads"})
+        ->Iterations(4000)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
   int n = static_cast<int>(rest.size());
   benchmark::Initialize(&n, rest.data());
   if (benchmark::ReportUnrecognizedArguments(n, rest.data())) return 1;

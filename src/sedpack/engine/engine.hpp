@@ -15,6 +15,8 @@
 
 #include <omp.h>
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
@@ -128,6 +130,7 @@ class Engine {
         g_.angmom[k].setZero();
       }
     }
+    image_ = MinimumImage(s_.box);
     parallel_ = n >= kMinGrainsForThreads;
     os_.resize(n);
     f_ext_.assign(n, Vec3::Zero());
@@ -345,6 +348,7 @@ class Engine {
     fluid_.begin_step(g_, dt);
 #pragma omp parallel if (parallel_)
     {
+      const MinimumImage image = image_;  // a local copy: the pair loop's stores cannot alias it
 #pragma omp for schedule(static)
       for (std::int64_t k = 0; k < n; ++k) {
         // Shape scalars cached at construction (the same expressions, so the same bits).
@@ -355,42 +359,77 @@ class Engine {
       }
       lap_in_region(Phase::Shapes, t0);
       // ---- pair loop: broad (bounding spheres), mid (capsules), narrow (PW) phases ----
+      // In blocks of kPairBlock pairs, one phase at a time: the mid phase over the block's pairs
+      // lists the survivors, PW runs over those and lists the touching ones, the contact law runs
+      // over these. Each pair gets exactly the operations of a pair-by-pair loop (results are
+      // per pair, so the same bits); the pass/fail branches that a pair-by-pair loop mispredicts
+      // for about a third of the pairs become loop counts.
+      const std::int64_t nblocks = (np + kPairBlock - 1) / kPairBlock;
 #pragma omp for schedule(static)
-      for (std::int64_t p = 0; p < np; ++p) {
-        pair_active_[p] = 0;
-        pair_overlap_[p] = 0.0;
-        const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
-        const Vec3 d = s_.box.minimum_image(g_.x[b] - g_.x[a]);
-        const double rr = radius_[a] + radius_[b];
-        const Capsule& ca = capsule_[a];
-        const Capsule& cb = capsule_[b];
-        if (d.squaredNorm() >= rr * rr ||
-            !capsules_overlap(Vec3::Zero(), os_[a].u, ca.half_length, ca.radius, d, os_[b].u,
-                              cb.half_length, cb.radius)) {
-          pairs_.spring[p].setZero();
-          continue;
+      for (std::int64_t blk = 0; blk < nblocks; ++blk) {
+        const std::int64_t p0 = blk * kPairBlock;
+        const int len = static_cast<int>(std::min<std::int64_t>(kPairBlock, np - p0));
+        std::int32_t cand[kPairBlock];
+        Vec3 cand_d[kPairBlock];
+        int nc = 0;
+        for (int m = 0; m < len; ++m) {
+          const std::int64_t p = p0 + m;
+          pair_active_[p] = 0;
+          pair_overlap_[p] = 0.0;
+          const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
+          const Vec3 d = image(g_.x[b] - g_.x[a]);
+          const double rr = radius_[a] + radius_[b];
+          const Capsule& ca = capsule_[a];
+          const Capsule& cb = capsule_[b];
+          const bool pass = d.squaredNorm() < rr * rr &&
+                            capsules_overlap(Vec3::Zero(), os_[a].u, ca.half_length, ca.radius, d,
+                                             os_[b].u, cb.half_length, cb.radius);
+          cand[nc] = static_cast<std::int32_t>(p);
+          cand_d[nc] = d;
+          nc += pass ? 1 : 0;
         }
-        OrientedSpheroid B = os_[b];
-        B.c = g_.x[a] + d;
-        const PWContact pw = perram_wertheim(os_[a], B, pairs_.lambda[p]);
-        pairs_.lambda[p] = pw.lambda;
-        if (!pw.touching) {
-          pairs_.spring[p].setZero();
-          continue;
+        struct Touch {
+          std::int32_t p;
+          Vec3 normal, point, cb;
+          double overlap;
+        };
+        Touch touch[kPairBlock];
+        int nt = 0;
+        for (int m = 0; m < nc; ++m) {
+          const std::int32_t p = cand[m];
+          const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
+          OrientedSpheroid B = os_[b];
+          B.c = g_.x[a] + cand_d[m];
+          // Pairs proven apart stop early (kPairLoopPW): the 40 % of PW solves in a settled bed
+          // that end not touching cost one iteration instead of two or three.
+          const PWContact pw = perram_wertheim(os_[a], B, pairs_.lambda[p], kPairLoopPW);
+          pairs_.lambda[p] = pw.lambda;
+          touch[nt] = {p, pw.normal, pw.point, B.c, pw.overlap};
+          nt += pw.touching ? 1 : 0;
         }
-        const Vec3 ra = pw.point - g_.x[a];
-        const Vec3 rb = pw.point - B.c;
-        const Vec3 vrel = (g_.v[b] + g_.w[b].cross(rb)) - (g_.v[a] + g_.w[a].cross(ra));
-        const double meff = 1.0 / (inv_mass_[a] + inv_mass_[b]);
-        const ContactForce cf =
-            law_.evaluate(pw.normal, pw.overlap, vrel, meff, dt, pairs_.spring[p]);
-        pair_active_[p] = 1;
-        pair_force_[p] = cf.on_b;
-        pair_torque_a_[p] = ra.cross(-cf.on_b);
-        pair_torque_b_[p] = rb.cross(cf.on_b);
-        pair_fn_[p] = cf.fn;
-        pair_ft_[p] = cf.ft;
-        pair_overlap_[p] = pw.overlap / std::min(ca.radius, cb.radius);  // radius = a
+        for (int m = 0; m < nt; ++m) {
+          const Touch& tc = touch[m];
+          const std::int32_t p = tc.p;
+          const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
+          const Vec3 ra = tc.point - g_.x[a];
+          const Vec3 rb = tc.point - tc.cb;
+          const Vec3 vrel = (g_.v[b] + g_.w[b].cross(rb)) - (g_.v[a] + g_.w[a].cross(ra));
+          const double meff = 1.0 / (inv_mass_[a] + inv_mass_[b]);
+          const ContactForce cf =
+              law_.evaluate(tc.normal, tc.overlap, vrel, meff, dt, pairs_.spring[p]);
+          pair_active_[p] = 1;
+          pair_force_[p] = cf.on_b;
+          pair_torque_a_[p] = ra.cross(-cf.on_b);
+          pair_torque_b_[p] = rb.cross(cf.on_b);
+          pair_fn_[p] = cf.fn;
+          pair_ft_[p] = cf.ft;
+          pair_overlap_[p] = tc.overlap / std::min(capsule_[a].radius, capsule_[b].radius);
+        }
+        // The spring of a pair not in contact is reset (+0, as setZero()): a mask, no branch.
+        for (int m = 0; m < len; ++m) {
+          const std::int64_t p = p0 + m;
+          keep_if(pairs_.spring[p], pair_active_[p] != 0);
+        }
       }
       lap_in_region(Phase::PairLoop, t0);
       // ---- per-grain gather in fixed pair order, floor, body and fluid forces ----
@@ -489,7 +528,9 @@ class Engine {
   }
 
   /// Exact kick over h of mobile grain k for m dv/dt = F + beta (u - v), beta frozen (and
-  /// likewise for rotation). Needs ensure_kick_factors(h).
+  /// likewise for rotation). Needs ensure_kick_factors(h). kStoreW = false skips the angular
+  /// velocity, for the first kick, whose drift overwrites it without reading it.
+  template <bool kStoreW = true>
   void kick_grain(std::int64_t k, double h) {
     const double im = inv_mass_[k];
     const double b = beta_[k];
@@ -498,7 +539,6 @@ class Engine {
     // Rotation, body frame: dL_c/dt = tau_c - gamma L_c / I_c.
     const Vec3 tb = g_.q[k].conjugate() * t_ext_[k];
     Vec3& L = g_.angmom[k];
-    const Vec3& I = g_.inertia[k];
     if (gamma_[k] > 0.0) {
       const Vec3& rate = kick_rate_[k];
       const Vec3& hf = kick_hf_[k];
@@ -508,7 +548,7 @@ class Engine {
     } else {
       L += h * tb;
     }
-    g_.w[k] = g_.q[k] * L.cwiseQuotient(I);
+    if constexpr (kStoreW) g_.w[k] = g_.q[k] * L.cwiseQuotient(g_.inertia[k]);
   }
 
   /// kick(h) and store_net_forces() in one pass.
@@ -578,10 +618,10 @@ class Engine {
 #pragma omp parallel for schedule(static) reduction(| : bad, moved) if (parallel_)
     for (std::int64_t k = 0; k < n; ++k) {
       if (!g_.fixed[k]) {
-        kick_grain(k, hk);
+        kick_grain<false>(k, hk);  // drift_grain sets w
         if (!drift_grain(k, hd)) bad = 1;
       }
-      if (have_ref && s_.box.minimum_image(g_.x[k] - pairs_.x_ref[k]).squaredNorm() > lim2) {
+      if (have_ref && image_(g_.x[k] - pairs_.x_ref[k]).squaredNorm() > lim2) {
         moved = 1;
       }
     }
@@ -635,7 +675,20 @@ class Engine {
   /// Below this many grains a step is too short to share between threads (the fork/join cost
   /// dominates); results are the same either way.
   static constexpr std::size_t kMinGrainsForThreads = 256;
+  /// Pairs per block of the pair loop (the block's lists live on the stack: ~10 KB).
+  static constexpr std::int64_t kPairBlock = 64;
+  /// v if keep, else +0 in every component (bit masks: no branch, and exactly what setZero()
+  /// stores).
+  static void keep_if(Vec3& v, bool keep) {
+    const std::uint64_t mask = 0 - static_cast<std::uint64_t>(keep);
+    for (int c = 0; c < 3; ++c) {
+      v[c] = std::bit_cast<double>(std::bit_cast<std::uint64_t>(v[c]) & mask);
+    }
+  }
+  /// The pair loop's PW settings: the defaults, plus the exit for pairs proven apart.
+  static constexpr PWSettings kPairLoopPW{.exit_when_separated = true};
   bool parallel_ = true;
+  MinimumImage image_;  ///< s_.box with cached reciprocal periods (the hot loops' minimum image)
   [[no_unique_address]] Timers timers_;
   Grains g_;
   EngineSettings s_;
