@@ -453,7 +453,7 @@ int fingerprint() {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int run_main(int argc, char** argv) {
   g_cache_dir = fs::path(argv[0]).parent_path() / "cache";
   bool fp = false;
   std::vector<char*> rest;
@@ -486,4 +486,14 @@ int main(int argc, char** argv) {
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;
+}
+
+// Bad arguments or an unreadable bed file end the benchmark with the reason, not std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return run_main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_engine: %s\n", e.what());
+    return 1;
+  }
 }
