@@ -13,6 +13,7 @@ function(sedpack_test_folder folder label)
   endif()
   add_executable(test_${folder} ${srcs})
   target_link_libraries(test_${folder} PRIVATE sedpack_core GTest::gtest GTest::gtest_main)
+  target_include_directories(test_${folder} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(test_${folder} PRIVATE
     SEDPACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SEDPACK_BINARY="$<TARGET_FILE:sedpack>")

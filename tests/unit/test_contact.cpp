@@ -18,26 +18,17 @@
 
 #include "sedpack/contact/capsule.hpp"
 #include "sedpack/contact/perram_wertheim.hpp"
+#include "support/random_draws.hpp"
 
 using namespace sedpack;
 
 namespace {
 
+using sedpack::testing::random_unit;
+using sedpack::testing::uniform;
+
 constexpr double kRv = 2e-3;  // equivalent radius of the paper's grains [m]
 constexpr double kDeg = kPi / 180.0;
-
-Vec3 random_unit(std::mt19937_64& rng) {
-  std::normal_distribution<double> g;
-  for (;;) {
-    const Vec3 v(g(rng), g(rng), g(rng));
-    const double n = v.norm();
-    if (n > 1e-6) return v / n;
-  }
-}
-
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return std::uniform_real_distribution<double>(lo, hi)(rng);
-}
 
 /// Two unit vectors completing u to a right-handed orthonormal frame.
 void tangent_frame(const Vec3& u, Vec3& e1, Vec3& e2) {

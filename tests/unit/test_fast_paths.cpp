@@ -10,14 +10,14 @@
 
 #include "sedpack/contact/periodic.hpp"
 #include "sedpack/contact/perram_wertheim.hpp"
+#include "support/random_draws.hpp"
 
 using namespace sedpack;
 
 namespace {
 
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return std::uniform_real_distribution<double>(lo, hi)(rng);
-}
+using sedpack::testing::random_unit;
+using sedpack::testing::uniform;
 
 bool same_bits(double a, double b) {
   return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
@@ -25,15 +25,6 @@ bool same_bits(double a, double b) {
 
 bool same_bits(const Vec3& a, const Vec3& b) {
   return same_bits(a.x(), b.x()) && same_bits(a.y(), b.y()) && same_bits(a.z(), b.z());
-}
-
-Vec3 random_unit(std::mt19937_64& rng) {
-  std::normal_distribution<double> g;
-  for (;;) {
-    const Vec3 v(g(rng), g(rng), g(rng));
-    const double n = v.norm();
-    if (n > 1e-6) return v / n;
-  }
 }
 
 // nearbyint_small is std::nearbyint (round to nearest, ties to even, sign kept) bit for bit for

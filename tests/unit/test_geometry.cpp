@@ -10,25 +10,17 @@
 #include "sedpack/contact/floor.hpp"
 #include "sedpack/contact/periodic.hpp"
 #include "sedpack/geometry/spheroid.hpp"
+#include "support/random_draws.hpp"
 
 using namespace sedpack;
 
 namespace {
 
+using sedpack::testing::random_unit;
+using sedpack::testing::uniform;
+
 constexpr double kRv = 2e-3;
 const double kAlphas[] = {0.3, 0.5, 0.8, 1.0};
-
-Vec3 random_unit(std::mt19937_64& rng) {
-  std::normal_distribution<double> g;
-  for (;;) {
-    const Vec3 v(g(rng), g(rng), g(rng));
-    if (v.norm() > 1e-6) return v.normalized();
-  }
-}
-
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return std::uniform_real_distribution<double>(lo, hi)(rng);
-}
 
 void tangent_frame(const Vec3& u, Vec3& e1, Vec3& e2) {
   const Vec3 t = std::fabs(u.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
