@@ -169,6 +169,36 @@ long resident_bytes() {
 
 constexpr int kWarmupSteps = 500;  // loads the tangential springs and warms PW (not timed)
 
+/// The untimed warm-up, then the timed steps; returns the neighbour-list builds in the timed steps.
+std::int64_t warm_up_and_time(benchmark::State& state, TimedEngine& e, int warmup) {
+  e.refresh_forces();
+  for (int k = 0; k < warmup; ++k) e.step();
+  e.reset_phase_timers();
+  const std::int64_t builds0 = e.pairs().builds;
+  for (auto _ : state) {
+    e.step();
+  }
+  return e.pairs().builds - builds0;
+}
+
+/// The counters of every engine benchmark: throughput, candidate pairs and the time per step of
+/// each phase; with `bed`, also the grain count and the contacts per grain.
+void report(benchmark::State& state, TimedEngine& e, double n, bool bed) {
+  const double steps = static_cast<double>(state.iterations());
+  state.counters["grain_steps/s"] =
+      benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["pairs/grain"] = static_cast<double>(e.pairs().size()) / n;
+  if (bed) {
+    const StepDiagnostics d = e.diagnostics(SettleCriterion{});
+    state.counters["grains"] = n;
+    state.counters["contacts/grain"] = static_cast<double>(d.contacts) / n;
+  }
+  const char* names[] = {"t_neighbour", "t_shapes", "t_pairs", "t_gather", "t_integrate"};
+  for (int p = 0; p < static_cast<int>(Phase::Count); ++p) {
+    state.counters[names[p]] = e.phase_timers().seconds[p] / steps;  // s per step
+  }
+}
+
 void run_bed(benchmark::State& state, int nx, int ny, int warmup = kWarmupSteps) {
   const int threads = static_cast<int>(state.range(1));
   omp_set_num_threads(threads);
@@ -181,27 +211,11 @@ void run_bed(benchmark::State& state, int nx, int ny, int warmup = kWarmupSteps)
   EngineSettings s = make_engine_settings(c, dt);
   s.box = PeriodicXY{nx * c.domain.width, ny * c.domain.width};
   TimedEngine e(std::move(g), s, make_contact_law(c), QuiescentFluid(c.fluid.density, s.gravity));
-  e.refresh_forces();
-  for (int k = 0; k < warmup; ++k) e.step();
-  e.reset_phase_timers();
-  const std::int64_t builds0 = e.pairs().builds;
-  for (auto _ : state) {
-    e.step();
-  }
+  const std::int64_t builds = warm_up_and_time(state, e, warmup);
   const long rss1 = resident_bytes();
-  const double steps = static_cast<double>(state.iterations());
-  const StepDiagnostics d = e.diagnostics(SettleCriterion{});
-  state.counters["grain_steps/s"] =
-      benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["grains"] = n;
-  state.counters["contacts/grain"] = static_cast<double>(d.contacts) / n;
-  state.counters["pairs/grain"] = static_cast<double>(e.pairs().size()) / n;
-  state.counters["builds"] = static_cast<double>(e.pairs().builds - builds0);
+  report(state, e, n, true);
+  state.counters["builds"] = static_cast<double>(builds);
   state.counters["rss_B/grain"] = static_cast<double>(rss1 - rss0) / n;
-  const char* names[] = {"t_neighbour", "t_shapes", "t_pairs", "t_gather", "t_integrate"};
-  for (int p = 0; p < static_cast<int>(Phase::Count); ++p) {
-    state.counters[names[p]] = e.phase_timers().seconds[p] / steps;  // s per step
-  }
 }
 
 void BM_Bed(benchmark::State& state) {
@@ -226,20 +240,8 @@ void BM_Fall(benchmark::State& state) {
   const auto n = static_cast<double>(g.size());
   TimedEngine e(g, make_engine_settings(c, bed_dt(g, c)), make_contact_law(c),
                 QuiescentFluid(c.fluid.density, Vec3(0.0, 0.0, -c.fluid.gravity)));
-  e.refresh_forces();
-  for (int k = 0; k < kWarmupSteps; ++k) e.step();
-  e.reset_phase_timers();
-  for (auto _ : state) {
-    e.step();
-  }
-  const double steps = static_cast<double>(state.iterations());
-  state.counters["grain_steps/s"] =
-      benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["pairs/grain"] = static_cast<double>(e.pairs().size()) / n;
-  const char* names[] = {"t_neighbour", "t_shapes", "t_pairs", "t_gather", "t_integrate"};
-  for (int p = 0; p < static_cast<int>(Phase::Count); ++p) {
-    state.counters[names[p]] = e.phase_timers().seconds[p] / steps;
-  }
+  warm_up_and_time(state, e, kWarmupSteps);
+  report(state, e, n, false);
 }
 
 /// The pair loop's phases on the settled bed, one thread, separately.
@@ -347,23 +349,8 @@ void BM_BedFile(benchmark::State& state) {
   const double dt = bed_dt(g, c);
   TimedEngine e(std::move(g), make_engine_settings(c, dt), make_contact_law(c),
                 QuiescentFluid(c.fluid.density, Vec3(0.0, 0.0, -c.fluid.gravity)));
-  e.refresh_forces();
-  for (int k = 0; k < kWarmupSteps; ++k) e.step();
-  e.reset_phase_timers();
-  for (auto _ : state) {
-    e.step();
-  }
-  const double steps = static_cast<double>(state.iterations());
-  const StepDiagnostics d = e.diagnostics(SettleCriterion{});
-  state.counters["grain_steps/s"] =
-      benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["grains"] = n;
-  state.counters["contacts/grain"] = static_cast<double>(d.contacts) / n;
-  state.counters["pairs/grain"] = static_cast<double>(e.pairs().size()) / n;
-  const char* names[] = {"t_neighbour", "t_shapes", "t_pairs", "t_gather", "t_integrate"};
-  for (int p = 0; p < static_cast<int>(Phase::Count); ++p) {
-    state.counters[names[p]] = e.phase_timers().seconds[p] / steps;
-  }
+  warm_up_and_time(state, e, kWarmupSteps);
+  report(state, e, n, true);
 }
 
 BENCHMARK(BM_Bed)
