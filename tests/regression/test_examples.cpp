@@ -37,7 +37,7 @@ TEST(Examples, EveryConfigLoads) {
 
 TEST(Examples, EverySweepPlansItsCases) {
   const auto files = tomls(kExamples / "sweeps");
-  ASSERT_GE(files.size(), 3U);  // quick, quick_seeds, paper
+  ASSERT_GE(files.size(), 4U);  // quick, quick_seeds, quick_stokes, paper
   for (const auto& f : files) {
     SweepPlan plan;
     ASSERT_NO_THROW(plan = load_sweep(f, fs::temp_directory_path() / "sedpack_examples_plan")) << f;
