@@ -36,19 +36,13 @@ Grains random_cloud(std::size_t n, double lx, double h, std::uint64_t seed, doub
   return g;
 }
 
-std::vector<double> radii(const Grains& g) {
-  std::vector<double> r;
-  for (const auto& s : g.shape) r.push_back(s.bounding_radius());
-  return r;
-}
-
 }  // namespace
 
 TEST(NeighbourList, CellListEqualsBruteForceInBoxesOfOneTwoThreeAndManyCells) {
   // Cell size is 2 b_max + skin ~ 9.4 mm: widths give 1, 2, 3 and 10 cells across.
   for (const double lx : {0.012, 0.02, 0.03, 0.1}) {
     const Grains g = random_cloud(400, lx, 0.05, 7, 0.2);
-    const auto r = radii(g);
+    const PairShapes r(g);
     for (const double skin : {0.0, 4e-4, 2e-3}) {
       const auto fast = cell_list_pairs(g, PeriodicXY{lx, lx}, r, skin);
       const auto ref = brute_force_pairs(g, PeriodicXY{lx, lx}, r, skin);
@@ -61,13 +55,132 @@ TEST(NeighbourList, CellListEqualsBruteForceInBoxesOfOneTwoThreeAndManyCells) {
 
 TEST(NeighbourList, SameListForAnyThreadCount) {
   const Grains g = random_cloud(3000, 0.05, 0.1, 11, 0.0);
-  const auto r = radii(g);
+  const PairShapes r(g);
   const PeriodicXY box{0.05, 0.05};
   omp_set_num_threads(1);
   const auto one = cell_list_pairs(g, box, r, 4e-4);
   omp_set_num_threads(2);
   const auto two = cell_list_pairs(g, box, r, 4e-4);
   EXPECT_TRUE(one == two);
+}
+
+TEST(NeighbourList, CapsuleListShorterThanBoundingSphereListAndASupersetOfIt) {
+  // The capsule test only removes pairs: the list is the bounding-sphere list minus the pairs
+  // whose capsules are further apart than the skin, and for spheres the two lists are equal.
+  const Grains g = random_cloud(800, 0.04, 0.05, 9, 0.1);
+  const PeriodicXY box{0.04, 0.04};
+  const PairShapes capsules(g);
+  PairShapes spheres_only = capsules;  // capsule = bounding sphere: the plain bounding-sphere list
+  spheres_only.half_length.assign(g.size(), 0.0);
+  spheres_only.cap_radius = spheres_only.radius;
+  const auto tight = cell_list_pairs(g, box, capsules, 4e-4);
+  const auto loose = cell_list_pairs(g, box, spheres_only, 4e-4);
+  EXPECT_TRUE(std::includes(loose.begin(), loose.end(), tight.begin(), tight.end()));
+  EXPECT_LT(tight.size(), loose.size() * 3 / 4);  // mixed alpha 0.3 to 1: far fewer pairs
+
+  Grains balls;
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    balls.add(static_cast<std::int64_t>(k), paper_grain(1.0), 2700.0, g.x[k], g.q[k], g.fixed[k]);
+  }
+  const PairShapes ball_shapes(balls);
+  EXPECT_TRUE(cell_list_pairs(balls, box, ball_shapes, 4e-4) == cell_list_pairs(
+                                                                    balls, box,
+                                                                    [&] {
+                                                                      PairShapes s = ball_shapes;
+                                                                      s.half_length.assign(
+                                                                          balls.size(), 0.0);
+                                                                      return s;
+                                                                    }(),
+                                                                    4e-4));
+}
+
+TEST(NeighbourList, NeverMissesAContactOfFastSpinningLongGrains) {
+  // Long grains (alpha = 0.3 to 0.5) placed with their capsules apart, at rest but spinning at
+  // ~300 rad/s: their tips sweep through the neighbours' bounding spheres, and the collisions set
+  // them moving. At every step each pair that touches by brute force (all pairs, cold PW) must be
+  // in the engine's list. (The test above isolates the rotation term of the staleness test.)
+  Rng rng(21);
+  Grains g;
+  const double lx = 0.03;
+  while (g.size() < 150) {
+    const Spheroid s = paper_grain(g.size() % 2 ? 0.3 : 0.5);
+    const Vec3 x(rng.uniform(0, lx), rng.uniform(0, lx), rng.uniform(0.006, 0.024));
+    const Quat q = rng.rotation();
+    bool clear = true;
+    for (std::size_t k = 0; k < g.size() && clear; ++k) {
+      const Vec3 d = PeriodicXY{lx, lx}.minimum_image(x - g.x[k]);
+      clear = !capsules_overlap(Vec3::Zero(), long_axis(g.q[k]), g.shape[k].capsule_half_length(),
+                                g.shape[k].capsule_radius(), d, long_axis(q),
+                                s.capsule_half_length(), s.capsule_radius());
+    }
+    if (!clear) continue;
+    g.add(static_cast<std::int64_t>(g.size()), s, 2700.0, x, q, false);
+    g.w.back() = 300.0 * Vec3(rng.normal(), rng.normal(), rng.normal()).normalized();
+  }
+  g.sync_angmom_from_w();
+  Config c = isolated_config();
+  c.domain.width = lx;
+  EngineSettings st = make_engine_settings(c, auto_dt(g, c));
+  st.floor_z = -1.0;  // no floor contacts: only the pairs matter
+  QuiescentEngine e(g, st, make_contact_law(c), QuiescentFluid(0.0, st.gravity));
+  e.refresh_forces();
+  std::size_t touching_seen = 0;
+  for (int step = 0; step < 1500; ++step) {
+    e.step();
+    const Grains& gs = e.grains();
+    const PairList& list = e.pairs();
+    for (std::size_t a = 0; a < gs.size(); ++a) {
+      for (std::size_t b = a + 1; b < gs.size(); ++b) {
+        const Vec3 d = st.box.minimum_image(gs.x[b] - gs.x[a]);
+        const double rr = gs.shape[a].bounding_radius() + gs.shape[b].bounding_radius();
+        if (d.squaredNorm() >= rr * rr) continue;
+        const OrientedSpheroid A(gs.shape[a], gs.x[a], long_axis(gs.q[a]));
+        const OrientedSpheroid B(gs.shape[b], gs.x[a] + d, long_axis(gs.q[b]));
+        if (!perram_wertheim(A, B).touching) continue;
+        ++touching_seen;
+        bool listed = false;
+        for (std::size_t p = 0; p < list.size() && !listed; ++p) {
+          listed = list.i[p] == static_cast<std::int32_t>(a) &&
+                   list.j[p] == static_cast<std::int32_t>(b);
+        }
+        ASSERT_TRUE(listed) << "touching pair " << a << ", " << b << " not in the list at step "
+                            << step;
+      }
+    }
+  }
+  EXPECT_GT(touching_seen, 100u);  // the spinning grains did collide
+  EXPECT_GT(e.pairs().builds, 5);  // and the list was rebuilt many times
+}
+
+TEST(NeighbourList, RebuildsForRotationAloneBeforeASweepingTipTouches) {
+  // Two parallel alpha = 0.3 grains side by side, capsules 1.3 mm apart (more than the 0.4 mm
+  // skin: the pair is not listed at first), no gravity, no translation. A spins about z, so its
+  // tip sweeps into B: only the rotation term of the staleness test can list the pair in time.
+  const Spheroid s = paper_grain(0.3);
+  Grains g;
+  const Quat along_x(Eigen::AngleAxisd(kPi / 2, Vec3::UnitY()));
+  g.add(0, s, 2700.0, Vec3(0.1, 0.1, 0.05), along_x, false);
+  g.add(1, s, 2700.0, Vec3(0.1, 0.1 + 2.0 * s.a + 1.3e-3, 0.05), along_x, false);
+  g.w[0] = Vec3(0.0, 0.0, 300.0);
+  g.sync_angmom_from_w();
+  const Config c = isolated_config();
+  EngineSettings st = make_engine_settings(c, auto_dt(g, c));
+  st.floor_z = -1.0;
+  QuiescentEngine e(g, st, make_contact_law(c), QuiescentFluid(0.0, st.gravity));
+  e.refresh_forces();
+  ASSERT_EQ(e.pairs().size(), 0u);
+  int first_touch = -1;
+  for (int step = 0; step < 4000 && first_touch < 0; ++step) {
+    e.step();
+    const Grains& gs = e.grains();
+    const OrientedSpheroid A(s, gs.x[0], long_axis(gs.q[0]));
+    const OrientedSpheroid B(s, gs.x[1], long_axis(gs.q[1]));
+    if (perram_wertheim(A, B).touching) first_touch = step;
+  }
+  ASSERT_GE(first_touch, 0) << "the tip never reached the other grain";
+  EXPECT_EQ(e.pairs().size(), 1u) << "touching at step " << first_touch << " but not listed";
+  EXPECT_GT(e.pairs().builds, 1);
+  EXPECT_EQ(e.diagnostics(SettleCriterion{}).contacts, 1);  // and the engine saw the contact
 }
 
 TEST(EngineForces, MatchDirectAllPairsEvaluation) {

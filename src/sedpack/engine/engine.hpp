@@ -130,6 +130,7 @@ class Engine {
         g_.angmom[k].setZero();
       }
     }
+    pair_shapes_ = PairShapes(g_);
     image_ = MinimumImage(s_.box);
     parallel_ = n >= kMinGrainsForThreads;
     os_.resize(n);
@@ -179,6 +180,7 @@ class Engine {
     ar(pairs_.lambda);
     ar(pairs_.spring);
     ar(pairs_.x_ref);
+    ar(pairs_.u_ref);
     ar(pairs_.builds);
     ar(floor_spring_);
     ar(f_ext_);
@@ -321,12 +323,12 @@ class Engine {
   }
 
   void prepare_pairs() {
-    prepare_pairs(pairs_.stale(g_, s_.box, s_.skin));
+    prepare_pairs(pairs_.stale(g_, s_.box, pair_shapes_, s_.skin));
   }
   /// `stale`: pairs_.stale() of the current positions (computed in the drift loop by step()).
   void prepare_pairs(bool stale) {
     if (stale) {
-      pairs_.rebuild(g_, s_.box, radius_, s_.skin);
+      pairs_.rebuild(g_, s_.box, pair_shapes_, s_.skin);
     }
     const std::size_t np = pairs_.size();
     pair_force_.resize(np);
@@ -612,8 +614,8 @@ class Engine {
   bool kick_drift(double hk, double hd) {
     ensure_kick_factors(hk);
     const auto n = static_cast<std::int64_t>(g_.size());
-    const bool have_ref = pairs_.x_ref.size() == g_.size();
-    const double lim2 = 0.25 * s_.skin * s_.skin;
+    const bool have_ref = pairs_.x_ref.size() == g_.size() && pairs_.u_ref.size() == g_.size();
+    const double skin = s_.skin;
     int bad = 0, moved = have_ref ? 0 : 1;
 #pragma omp parallel for schedule(static) reduction(| : bad, moved) if (parallel_)
     for (std::int64_t k = 0; k < n; ++k) {
@@ -621,7 +623,8 @@ class Engine {
         kick_grain<false>(k, hk);  // drift_grain sets w
         if (!drift_grain(k, hd)) bad = 1;
       }
-      if (have_ref && image_(g_.x[k] - pairs_.x_ref[k]).squaredNorm() > lim2) {
+      if (have_ref && capsule_moved(image_(g_.x[k] - pairs_.x_ref[k]), long_axis(g_.q[k]),
+                                    pairs_.u_ref[k], capsule_[k].half_length, skin)) {
         moved = 1;
       }
     }
@@ -705,6 +708,7 @@ class Engine {
   struct Capsule {
     double half_length, radius;
   };
+  PairShapes pair_shapes_;                  ///< what the pair-list rebuild needs
   std::vector<OrientedSpheroid> shape_os_;  ///< shape scalars of os_ (centre and axis unset)
   std::vector<Capsule> capsule_;
   std::vector<double> volume_;

@@ -29,7 +29,7 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-constexpr char kMagic[] = "SEDPACK-CHECKPOINT-1";
+constexpr char kMagic[] = "SEDPACK-CHECKPOINT-2";  // 2: the pair list keeps u_ref
 
 const char* reason_name(StopReason r) {
   switch (r) {
@@ -369,6 +369,11 @@ RunResult resume_simulation(const fs::path& dir, const std::vector<std::string>&
   std::string magic, toml;
   try {
     ar(magic);
+    if (magic.rfind("SEDPACK-CHECKPOINT-", 0) == 0 && magic != kMagic) {
+      throw std::runtime_error("checkpoint format '" + magic +
+                               "' is from another sedpack version (this one reads '" + kMagic +
+                               "'); rerun the case with this build");
+    }
     if (magic != kMagic) throw std::runtime_error("not a sedpack checkpoint");
     ar(toml);
   } catch (const std::exception& ex) {

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "sedpack/contact/capsule.hpp"
+
 namespace sedpack {
 
 namespace {
@@ -28,10 +30,35 @@ int unique_offsets(int n, int out[3]) {
   return 3;
 }
 
+/// The list's criterion for a pair whose minimum-image separation is d (b relative to a):
+/// bounding spheres closer than skin, then bounding capsules closer than skin.
+bool in_list(const PairShapes& sh, const std::vector<Vec3>& u, std::int32_t a, std::int32_t b,
+             const Vec3& d, double skin) {
+  const double cut = sh.radius[a] + sh.radius[b] + skin;
+  return d.squaredNorm() < cut * cut &&
+         capsules_overlap(Vec3::Zero(), u[a], sh.half_length[a], sh.cap_radius[a], d, u[b],
+                          sh.half_length[b], sh.cap_radius[b], skin);
+}
+
+std::vector<Vec3> long_axes(const Grains& g) {
+  std::vector<Vec3> u(g.size());
+  for (std::size_t k = 0; k < g.size(); ++k) u[k] = long_axis(g.q[k]);
+  return u;
+}
+
 }  // namespace
 
-PairVec cell_list_pairs(const Grains& g, const PeriodicXY& box, std::span<const double> radius,
+PairShapes::PairShapes(const Grains& g) {
+  for (const Spheroid& s : g.shape) {
+    radius.push_back(s.bounding_radius());
+    half_length.push_back(s.capsule_half_length());
+    cap_radius.push_back(s.capsule_radius());
+  }
+}
+
+PairVec cell_list_pairs(const Grains& g, const PeriodicXY& box, const PairShapes& shapes,
                         double skin) {
+  const std::vector<double>& radius = shapes.radius;
   const auto n = static_cast<std::int32_t>(g.size());
   PairVec out;
   if (n < 2) {
@@ -69,6 +96,7 @@ PairVec cell_list_pairs(const Grains& g, const PeriodicXY& box, std::span<const 
   }
   int ox[3], oy[3];
   const int nox = unique_offsets(nx, ox), noy = unique_offsets(ny, oy);
+  const std::vector<Vec3> u = long_axes(g);
 
   const int nthreads = n >= 256 ? omp_get_max_threads() : 1;
   std::vector<PairVec> local(nthreads);
@@ -95,8 +123,9 @@ PairVec cell_list_pairs(const Grains& g, const PeriodicXY& box, std::span<const 
             for (std::int32_t s = start[c]; s < start[c + 1]; ++s) {
               const std::int32_t b = items[s];
               if (b <= a || (g.fixed[a] && g.fixed[b])) continue;
-              const double cut = radius[a] + radius[b] + skin;
-              if (box.minimum_image(g.x[b] - g.x[a]).squaredNorm() < cut * cut) js.push_back(b);
+              if (in_list(shapes, u, a, b, box.minimum_image(g.x[b] - g.x[a]), skin)) {
+                js.push_back(b);
+              }
             }
           }
         }
@@ -112,35 +141,40 @@ PairVec cell_list_pairs(const Grains& g, const PeriodicXY& box, std::span<const 
   return out;
 }
 
-PairVec brute_force_pairs(const Grains& g, const PeriodicXY& box, std::span<const double> radius,
+PairVec brute_force_pairs(const Grains& g, const PeriodicXY& box, const PairShapes& shapes,
                           double skin) {
   PairVec out;
   const auto n = static_cast<std::int32_t>(g.size());
+  const std::vector<Vec3> u = long_axes(g);
   for (std::int32_t a = 0; a < n; ++a) {
     for (std::int32_t b = a + 1; b < n; ++b) {
       if (g.fixed[a] && g.fixed[b]) continue;
-      const double cut = radius[a] + radius[b] + skin;
-      if (box.minimum_image(g.x[b] - g.x[a]).squaredNorm() < cut * cut) out.emplace_back(a, b);
+      if (in_list(shapes, u, a, b, box.minimum_image(g.x[b] - g.x[a]), skin)) {
+        out.emplace_back(a, b);
+      }
     }
   }
   return out;
 }
 
-bool PairList::stale(const Grains& g, const PeriodicXY& box, double skin) const {
-  if (x_ref.size() != g.size()) return true;
-  const double lim2 = 0.25 * skin * skin;
+bool PairList::stale(const Grains& g, const PeriodicXY& box, const PairShapes& shapes,
+                     double skin) const {
+  if (x_ref.size() != g.size() || u_ref.size() != g.size()) return true;
   const auto n = static_cast<std::int64_t>(g.size());
   int moved = 0;
 #pragma omp parallel for reduction(| : moved) schedule(static) if (n >= 256)
   for (std::int64_t k = 0; k < n; ++k) {
-    if (box.minimum_image(g.x[k] - x_ref[k]).squaredNorm() > lim2) moved = 1;
+    if (capsule_moved(box.minimum_image(g.x[k] - x_ref[k]), long_axis(g.q[k]), u_ref[k],
+                      shapes.half_length[k], skin)) {
+      moved = 1;
+    }
   }
   return moved != 0;
 }
 
-void PairList::rebuild(const Grains& g, const PeriodicXY& box, std::span<const double> radius,
+void PairList::rebuild(const Grains& g, const PeriodicXY& box, const PairShapes& shapes,
                        double skin) {
-  const auto pairs = cell_list_pairs(g, box, radius, skin);
+  const auto pairs = cell_list_pairs(g, box, shapes, skin);
   std::vector<std::int32_t> ni(pairs.size()), nj(pairs.size());
   std::vector<double> nl(pairs.size(), -1.0);
   std::vector<Vec3> ns(pairs.size(), Vec3::Zero());
@@ -161,6 +195,7 @@ void PairList::rebuild(const Grains& g, const PeriodicXY& box, std::span<const d
   spring = std::move(ns);
   build_incidence(g.size());
   x_ref = g.x;
+  u_ref = long_axes(g);
   ++builds;
 }
 

@@ -1,7 +1,14 @@
-// Broad phase: a cell list on bounding spheres builds a half Verlet list (pairs i < j whose
-// bounding spheres are within `skin` of each other, minimum image in x and y). The list is
-// rebuilt when any grain has moved more than skin/2 since the last build; bounding spheres are
-// rotation invariant, so rotation never invalidates it.
+// Broad phase: a cell list on bounding spheres finds the pairs i < j whose bounding spheres are
+// within `skin` of each other (minimum image in x and y); of those, the half Verlet list keeps
+// the pairs whose bounding capsules (contact/capsule.hpp) are within `skin` too. For spheres the
+// capsule is the bounding sphere, so the second test changes nothing; for prolate grains it
+// halves the list (the bounding sphere of a long grain is mostly empty).
+//
+// The list is rebuilt when some grain's capsule may have moved by more than skin/2 since the
+// last build: every point of the segment c + s h u (|s| <= 1) moves by at most
+// |x - x_ref| + h |u - u_ref|, so while that bound stays below skin/2 for every grain, two
+// capsules further apart than skin at the build cannot have come to overlap, and neither can the
+// grains inside them. For spheres (h = 0) this is the plain displacement test.
 //
 // The pair list also owns the per-pair contact history (PW warm-start lambda and the tangential
 // spring), kept in flat arrays parallel to the pairs and carried across rebuilds by a merge of
@@ -9,8 +16,8 @@
 // gather sums over: a fixed order, so forces are bitwise independent of the thread count.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
-#include <span>
 #include <vector>
 
 #include "sedpack/contact/periodic.hpp"
@@ -18,19 +25,38 @@
 
 namespace sedpack {
 
-/// Candidate pairs (i < j, sorted) whose bounding spheres of radius `radius[k]` are closer than
-/// `skin`. Pairs of two fixed grains are left out. Cell-list search, parallel, thread-count
-/// independent output.
+/// What the pair search needs of each grain's shape, one entry per grain [m]: the bounding-sphere
+/// radius (cell size and first test) and the bounding capsule (half-length h of its segment
+/// along the long axis, 0 for a sphere, and its radius).
+struct PairShapes {
+  std::vector<double> radius, half_length, cap_radius;
+  PairShapes() = default;
+  explicit PairShapes(const Grains& g);
+};
+
+/// Candidate pairs (i < j, sorted) whose bounding spheres are closer than `skin` and whose
+/// bounding capsules (axes long_axis(g.q)) are closer than `skin` as well. Pairs of two fixed
+/// grains are left out. Cell-list search, parallel, thread-count independent output.
 std::vector<std::pair<std::int32_t, std::int32_t>> cell_list_pairs(const Grains& g,
                                                                    const PeriodicXY& box,
-                                                                   std::span<const double> radius,
+                                                                   const PairShapes& shapes,
                                                                    double skin);
 
 /// The O(N^2) reference for cell_list_pairs (same contract); tests compare the two.
 std::vector<std::pair<std::int32_t, std::int32_t>> brute_force_pairs(const Grains& g,
                                                                      const PeriodicXY& box,
-                                                                     std::span<const double> radius,
+                                                                     const PairShapes& shapes,
                                                                      double skin);
+
+/// True when grain k may have left the list's skin: |dx| + h |du| > skin / 2 (see the file
+/// comment), with dx the minimum-image displacement and du the change of the long axis since the
+/// build. For h = 0 exactly |dx|^2 > skin^2 / 4.
+[[nodiscard]] inline bool capsule_moved(const Vec3& dx, const Vec3& u, const Vec3& u_ref, double h,
+                                        double skin) {
+  const double dx2 = dx.squaredNorm();
+  if (h == 0.0) return dx2 > 0.25 * skin * skin;
+  return std::sqrt(dx2) + h * (u - u_ref).norm() > 0.5 * skin;
+}
 
 class PairList {
  public:
@@ -43,13 +69,16 @@ class PairList {
   std::vector<std::int32_t> offset, incident;
   // --- rebuild bookkeeping ---
   std::vector<Vec3> x_ref;  ///< positions at the last build
+  std::vector<Vec3> u_ref;  ///< long axes at the last build
   std::int64_t builds = 0;
 
   [[nodiscard]] std::size_t size() const { return i.size(); }
-  /// True when some grain moved more than skin/2 since the last build (or there was none).
-  [[nodiscard]] bool stale(const Grains& g, const PeriodicXY& box, double skin) const;
+  /// True when some grain's capsule may have moved by more than skin/2 since the last build
+  /// (capsule_moved), or there was no build.
+  [[nodiscard]] bool stale(const Grains& g, const PeriodicXY& box, const PairShapes& shapes,
+                           double skin) const;
   /// Rebuilds the list, keeping the history of pairs present before and after.
-  void rebuild(const Grains& g, const PeriodicXY& box, std::span<const double> radius, double skin);
+  void rebuild(const Grains& g, const PeriodicXY& box, const PairShapes& shapes, double skin);
   /// Rebuilds incidence arrays from i and j (after loading a checkpoint).
   void build_incidence(std::size_t n_grains);
 };
