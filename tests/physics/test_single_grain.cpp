@@ -136,6 +136,57 @@ TEST(RigidRotation, TorqueFreeAsymmetricTopConservesEnergyAndAngularMomentum) {
   EXPECT_GT((long_axis(e.grains().q[0]) - Vec3::UnitZ()).norm(), 0.1);
 }
 
+TEST(RigidRotation, SymmetricTopDriftIsTheExactFreeMotion) {
+  // A free prolate spheroid (I_1 = I_2): the lab-frame angular momentum L_s is constant, and the
+  // exact motion is q(t) = exp(t L_s / (2 I_perp)) q(0) exp(t Omega e_3 / 2) with
+  // Omega = L_3 (1/I_3 - 1/I_perp) (a precession about L_s and a spin about the symmetry axis).
+  // The engine's drift must follow it to rounding at any step, here ~1/25 of a turn per step;
+  // NO_SQUISH (the reference splitting) converges to the same motion as its step shrinks.
+  const Spheroid s = paper_grain(0.4);
+  const double m = 2700.0 * s.volume();
+  const Vec3 I = s.body_inertia(m);
+  const Quat q0 = Quat(Eigen::AngleAxisd(0.7, Vec3(1, -2, 0.5).normalized())).normalized();
+  const Vec3 L0 = Vec3(0.3, -0.5, 0.8) * (I[0] * 60.0);  // ~50 rad/s
+  const Vec3 Ls = q0 * L0;
+  const double omega = L0.z() * (1.0 / I[2] - 1.0 / I[0]);
+  const auto exact = [&](double t) {
+    return Quat(Eigen::AngleAxisd(t * Ls.norm() / I[0], Ls.normalized())) * q0 *
+           Quat(Eigen::AngleAxisd(t * omega, Vec3::UnitZ()));
+  };
+  const auto distance = [](const Quat& a, const Quat& b) {  // q and -q are the same rotation
+    return std::min((a.coeffs() - b.coeffs()).norm(), (a.coeffs() + b.coeffs()).norm());
+  };
+  const double h = 2.5e-3;
+  const int n = 400;  // ~80 turns
+  Quat q = q0;
+  Vec3 L = L0;
+  double worst = 0.0;
+  for (int k = 1; k <= n; ++k) {
+    QuiescentEngine::rotate_symmetric_top(q, L, 1.0 / I[0], 1.0 / I[2] - 1.0 / I[0], h);
+    q.normalize();
+    worst = std::max(worst, distance(q, exact(k * h)));
+  }
+  EXPECT_LT(worst, 1e-11);
+  EXPECT_LT((q * L - Ls).norm(), 1e-12 * Ls.norm());  // body-frame L counter-rotated exactly
+  EXPECT_NEAR(L.z(), L0.z(), 1e-15 * L0.norm());      // L_3 is a constant of the motion
+
+  // The reference: NO_SQUISH over the same time, with 1 and with 1000 sub-steps per step.
+  for (const int sub : {1, 1000}) {
+    Quat qr = q0;
+    Vec3 Lr = L0;
+    for (int k = 0; k < n * sub; ++k) {
+      QuiescentEngine::rotate_no_squish(qr, Lr, I, h / sub);
+      qr.normalize();
+    }
+    const double err = distance(qr, exact(n * h));
+    if (sub == 1) {
+      EXPECT_GT(err, 1e-3);  // a splitting error the exact drift does not have
+    } else {
+      EXPECT_LT(err, 1e-7);  // second order: 1e6 times smaller, the same motion
+    }
+  }
+}
+
 namespace {
 
 /// Restitution of the clamped linear spring-dashpot (F = max(k x + c x', 0)) by integrating the

@@ -131,6 +131,15 @@ class Engine {
       }
     }
     pair_shapes_ = PairShapes(g_);
+    symmetric_top_.resize(n);
+    inv_iperp_.resize(n);
+    spin_coef_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const Vec3& I = g_.inertia[k];
+      symmetric_top_[k] = I[0] == I[1] ? 1 : 0;
+      inv_iperp_[k] = 1.0 / I[0];
+      spin_coef_[k] = 1.0 / I[2] - 1.0 / I[0];  // exactly 0 for a sphere
+    }
     image_ = MinimumImage(s_.box);
     parallel_ = n >= kMinGrainsForThreads;
     os_.resize(n);
@@ -578,11 +587,8 @@ class Engine {
     // too, so skipping the call there changes no bit. It is the common case: a resting grain
     // turns by far less than 1e-8 rad per step, and a falling one in a quiescent fluid not at all.
     const double x = 0.5 * theta;
-    double ch = 1.0, sh = x;
-    if (!(std::fabs(x) < 0x1p-27)) {
-      ch = std::cos(x);
-      sh = std::sin(x);
-    }
+    double ch, sh;
+    half_angle(x, ch, sh);
     Quat r(ch, 0.0, 0.0, 0.0);
     r.coeffs()[c] = sh;  // coeffs() = (x, y, z, w)
     q = q * r;
@@ -593,17 +599,68 @@ class Engine {
     L[c2] = -st * l1 + ct * l2;
   }
 
+  /// cos and sin of a half angle x; for |x| < 2^-27 the correctly rounded values 1 and x without
+  /// the libm call (see rotate_body_axis).
+  static void half_angle(double x, double& ch, double& sh) {
+    ch = 1.0;
+    sh = x;
+    if (!(std::fabs(x) < 0x1p-27)) {
+      ch = std::cos(x);
+      sh = std::sin(x);
+    }
+  }
+
+ public:
+  /// The exact free motion over h of a symmetric top (I_1 = I_2 = I_perp, symmetry axis 3, as
+  /// every spheroid): with L the body-frame angular momentum and Omega = L_3 (1/I_3 - 1/I_perp),
+  ///   q(h) = q ⊗ exp(h L / (2 I_perp)) ⊗ exp(h Omega e_3 / 2),   L(h) = R_3(-h Omega) L,
+  /// i.e. a turn by h |L| / I_perp about L (which that leaves unchanged) and a spin by h Omega
+  /// about the symmetry axis (which counter-rotates L about e_3). Two rotations instead of
+  /// NO_SQUISH's five, and no splitting error: the drift is the exact flow of the free rotor, so
+  /// kick-drift-kick stays a symplectic second-order scheme (the kicks are the only splitting).
+  static void rotate_symmetric_top(Quat& q, Vec3& L, double inv_iperp, double spin_coef, double h) {
+    const double l2 = L.squaredNorm();
+    if (l2 > 0.0) {
+      const double lm = std::sqrt(l2);
+      double c1, s1;
+      half_angle(0.5 * h * lm * inv_iperp, c1, s1);
+      const double f = s1 / lm;
+      q = q * Quat(c1, f * L.x(), f * L.y(), f * L.z());
+    }
+    const double x = 0.5 * h * L.z() * spin_coef;
+    if (x != 0.0) {
+      double c2, s2;
+      half_angle(x, c2, s2);
+      q = q * Quat(c2, 0.0, 0.0, s2);
+      const double ct = c2 * c2 - s2 * s2, st = 2.0 * s2 * c2;
+      const double l0 = L.x(), l1 = L.y();
+      L.x() = ct * l0 + st * l1;
+      L.y() = -st * l0 + ct * l1;
+    }
+  }
+  /// The NO_SQUISH free-rotor drift over h (Miller et al. 2002): five rotations about body axes,
+  /// R_3(h/2) R_2(h/2) R_1(h) R_2(h/2) R_3(h/2). For grains whose I_1 != I_2 (only tests make
+  /// such), and the reference the symmetric-top rotation is tested against.
+  static void rotate_no_squish(Quat& q, Vec3& L, const Vec3& I, double h) {
+    rotate_body_axis(q, L, I, 2, 0.5 * h);
+    rotate_body_axis(q, L, I, 1, 0.5 * h);
+    rotate_body_axis(q, L, I, 0, h);
+    rotate_body_axis(q, L, I, 1, 0.5 * h);
+    rotate_body_axis(q, L, I, 2, 0.5 * h);
+  }
+
+ private:
   /// Drift of mobile grain k over h; false when its state became non-finite.
   bool drift_grain(std::int64_t k, double h) {
     g_.x[k] = s_.box.wrap(g_.x[k] + h * g_.v[k]);
     Quat& q = g_.q[k];
     Vec3& L = g_.angmom[k];
     const Vec3& I = g_.inertia[k];
-    rotate_body_axis(q, L, I, 2, 0.5 * h);
-    rotate_body_axis(q, L, I, 1, 0.5 * h);
-    rotate_body_axis(q, L, I, 0, h);
-    rotate_body_axis(q, L, I, 1, 0.5 * h);
-    rotate_body_axis(q, L, I, 2, 0.5 * h);
+    if (symmetric_top_[k]) {
+      rotate_symmetric_top(q, L, inv_iperp_[k], spin_coef_[k], h);
+    } else {
+      rotate_no_squish(q, L, I, h);
+    }
     q.normalize();
     g_.w[k] = q * L.cwiseQuotient(I);
     return g_.x[k].allFinite() && g_.v[k].allFinite() && L.allFinite();
@@ -708,8 +765,10 @@ class Engine {
   struct Capsule {
     double half_length, radius;
   };
-  PairShapes pair_shapes_;                  ///< what the pair-list rebuild needs
-  std::vector<OrientedSpheroid> shape_os_;  ///< shape scalars of os_ (centre and axis unset)
+  PairShapes pair_shapes_;                     ///< what the pair-list rebuild needs
+  std::vector<std::uint8_t> symmetric_top_;    ///< I_1 == I_2: the exact symmetric-top drift
+  std::vector<double> inv_iperp_, spin_coef_;  ///< 1 / I_perp and 1/I_3 - 1/I_perp
+  std::vector<OrientedSpheroid> shape_os_;     ///< shape scalars of os_ (centre and axis unset)
   std::vector<Capsule> capsule_;
   std::vector<double> volume_;
   double kick_h_ = -1.0;                   ///< h of the cached kick factors
