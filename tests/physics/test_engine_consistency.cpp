@@ -94,7 +94,7 @@ TEST(NeighbourList, CapsuleListShorterThanBoundingSphereListAndASupersetOfIt) {
                                                                     4e-4));
 }
 
-TEST(NeighbourList, NeverMissesAContactOfFastSpinningLongGrains) {
+TEST(NeighbourList, NeverMissesAContactOfFastSpinningSlenderGrains) {
   // Long grains (alpha = 0.3 to 0.5) placed with their capsules apart, at rest but spinning at
   // ~300 rad/s: their tips sweep through the neighbours' bounding spheres, and the collisions set
   // them moving. At every step each pair that touches by brute force (all pairs, cold PW) must be
