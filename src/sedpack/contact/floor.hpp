@@ -14,7 +14,8 @@ struct FloorContact {
   Vec3 point = Vec3::Zero();  ///< the grain's lowest point
 };
 
-[[nodiscard]] inline FloorContact floor_contact(const OrientedSpheroid& g, double z_floor) {
+[[nodiscard]] [[gnu::always_inline]] inline FloorContact floor_contact(const OrientedSpheroid& g,
+                                                                       double z_floor) {
   FloorContact out;
   const Vec3 Qez = g.Q(Vec3::UnitZ());
   const double H = std::sqrt(Qez.z());

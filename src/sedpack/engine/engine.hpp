@@ -327,7 +327,7 @@ class Engine {
     const auto n = static_cast<std::int64_t>(g_.size());
 #pragma omp parallel for schedule(static) if (parallel_)
     for (std::int64_t k = 0; k < n; ++k) {
-      g_.w[k] = g_.q[k] * g_.angmom[k].cwiseQuotient(g_.inertia[k]);
+      g_.w[k] = rotate(g_.q[k], g_.angmom[k].cwiseQuotient(g_.inertia[k]));
     }
   }
 
@@ -548,7 +548,7 @@ class Engine {
     const Vec3 F = f_ext_[k] + b * (u_fluid_[k] - g_.v[k]);
     g_.v[k] += (h * im * relax_factor(b * h * im)) * F;
     // Rotation, body frame: dL_c/dt = tau_c - gamma L_c / I_c.
-    const Vec3 tb = g_.q[k].conjugate() * t_ext_[k];
+    const Vec3 tb = rotate_inverse(g_.q[k], t_ext_[k]);
     Vec3& L = g_.angmom[k];
     if (gamma_[k] > 0.0) {
       const Vec3& rate = kick_rate_[k];
@@ -559,7 +559,7 @@ class Engine {
     } else {
       L += h * tb;
     }
-    if constexpr (kStoreW) g_.w[k] = g_.q[k] * L.cwiseQuotient(g_.inertia[k]);
+    if constexpr (kStoreW) g_.w[k] = rotate(g_.q[k], L.cwiseQuotient(g_.inertia[k]));
   }
 
   /// kick(h) and store_net_forces() in one pass.
@@ -662,7 +662,7 @@ class Engine {
       rotate_no_squish(q, L, I, h);
     }
     q.normalize();
-    g_.w[k] = q * L.cwiseQuotient(I);
+    g_.w[k] = rotate(q, L.cwiseQuotient(I));
     return g_.x[k].allFinite() && g_.v[k].allFinite() && L.allFinite();
   }
 

@@ -46,8 +46,9 @@ struct LinearSpringDashpot {
     return {kn, kt_ratio * kn, mu, -le / std::sqrt(kPi * kPi + le * le)};
   }
 
-  [[nodiscard]] ContactForce evaluate(const Vec3& n, double overlap, const Vec3& vrel, double meff,
-                                      double dt, Vec3& spring) const {
+  [[nodiscard]] [[gnu::always_inline]] ContactForce evaluate(const Vec3& n, double overlap,
+                                                             const Vec3& vrel, double meff,
+                                                             double dt, Vec3& spring) const {
     ContactForce out;
     const double vn_sep = vrel.dot(n);  // > 0 when separating
     const double cn = 2.0 * zeta * std::sqrt(meff * kn);
