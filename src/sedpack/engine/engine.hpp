@@ -91,7 +91,7 @@ struct NoPhaseTimers {
 
 /// Wall-clock seconds per phase, summed over steps (benchmarks instantiate
 /// Engine<Law, Fluid, PhaseTimers>: a different type, so no ODR clash with the library's engine).
-/// Pair loop = bounding-sphere, capsule and PW phases plus the contact law; Gather = per-grain sum,
+/// Pair loop = bounding-sphere test and PW plus the contact law; Gather = per-grain sum,
 /// floor, buoyancy and drag; Integrate = kicks, drift and the net-force store.
 struct PhaseTimers {
   static constexpr bool enabled = true;
@@ -369,12 +369,13 @@ class Engine {
         o.u = long_axis(g_.q[k]);
       }
       lap_in_region(Phase::Shapes, t0);
-      // ---- pair loop: broad (bounding spheres), mid (capsules), narrow (PW) phases ----
-      // In blocks of kPairBlock pairs, one phase at a time: the mid phase over the block's pairs
-      // lists the survivors, PW runs over those and lists the touching ones, the contact law runs
-      // over these. Each pair gets exactly the operations of a pair-by-pair loop (results are
-      // per pair, so the same bits); the pass/fail branches that a pair-by-pair loop mispredicts
-      // for about a third of the pairs become loop counts.
+      // ---- pair loop: bounding spheres, then the narrow phase (PW) ----
+      // (The mid phase, bounding capsules, is in the pair-list rebuild: neighbor/pair_list.hpp.)
+      // In blocks of kPairBlock pairs, one phase at a time: the bounding-sphere test over the
+      // block's pairs lists the survivors, PW runs over those and lists the touching ones, the
+      // contact law runs over these. Each pair gets exactly the operations of a pair-by-pair loop
+      // (results are per pair, so the same bits); the pass/fail branches that a pair-by-pair loop
+      // mispredicts for about a third of the pairs become loop counts.
       const std::int64_t nblocks = (np + kPairBlock - 1) / kPairBlock;
 #pragma omp for schedule(static)
       for (std::int64_t blk = 0; blk < nblocks; ++blk) {
@@ -390,11 +391,12 @@ class Engine {
           const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
           const Vec3 d = image(g_.x[b] - g_.x[a]);
           const double rr = radius_[a] + radius_[b];
-          const Capsule& ca = capsule_[a];
-          const Capsule& cb = capsule_[b];
-          const bool pass = d.squaredNorm() < rr * rr &&
-                            capsules_overlap(Vec3::Zero(), os_[a].u, ca.half_length, ca.radius, d,
-                                             os_[b].u, cb.half_length, cb.radius);
+          // Only the bounding spheres: the list holds just the pairs whose capsules were within
+          // the skin at the rebuild (the capsule test is done there), and of these ~80 % still
+          // overlap, so testing the capsules again here cost more (three dependent divisions and
+          // unpredictable clamps per pair) than the PW solves it saved, which prove the other
+          // ~20 % apart at their first iterate (docs/PERFORMANCE.md, third round).
+          const bool pass = d.squaredNorm() < rr * rr;
           cand[nc] = static_cast<std::int32_t>(p);
           cand_d[nc] = d;
           nc += pass ? 1 : 0;
