@@ -565,7 +565,7 @@ class Engine {
   }
 
   /// kick(h) and store_net_forces() in one pass.
-  void kick_store(double h) {
+  [[gnu::flatten]] void kick_store(double h) {
     ensure_kick_factors(h);
     const auto n = static_cast<std::int64_t>(g_.size());
 #pragma omp parallel for schedule(static) if (parallel_)
@@ -670,7 +670,7 @@ class Engine {
 
   /// kick(hk), then drift(hd), per grain in one pass; also returns pairs_.stale() of the new
   /// positions (the same test, evaluated in the same pass).
-  bool kick_drift(double hk, double hd) {
+  [[gnu::flatten]] bool kick_drift(double hk, double hd) {
     ensure_kick_factors(hk);
     const auto n = static_cast<std::int64_t>(g_.size());
     const bool have_ref = pairs_.x_ref.size() == g_.size() && pairs_.u_ref.size() == g_.size();
