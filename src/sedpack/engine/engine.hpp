@@ -438,10 +438,15 @@ class Engine {
           pair_ft_[p] = cf.ft;
           pair_overlap_[p] = tc.overlap / std::min(capsule_[a].radius, capsule_[b].radius);
         }
-        // The spring of a pair not in contact is reset (+0, as setZero()): a mask, no branch.
+        // The spring of a pair not in contact is reset (+0, as setZero()), and its force and
+        // torques are +0 for the gather: masks, no branch.
         for (int m = 0; m < len; ++m) {
           const std::int64_t p = p0 + m;
-          keep_if(pairs_.spring[p], pair_active_[p] != 0);
+          const bool on = pair_active_[p] != 0;
+          keep_if(pairs_.spring[p], on);
+          keep_if(pair_force_[p], on);
+          keep_if(pair_torque_a_[p], on);
+          keep_if(pair_torque_b_[p], on);
         }
       }
       lap_in_region(Phase::PairLoop, t0);
@@ -459,16 +464,15 @@ class Engine {
         }
         Vec3 F = g_.mass[k] * s_.gravity;
         Vec3 T = Vec3::Zero();
+        // Every incident pair is added, without a branch: a pair not in contact holds +0 (set
+        // by the pair loop), and adding a zero leaves F and T unchanged bit for bit, because
+        // neither can be -0 (both start at +0 or a non-zero value, and a sum of non-zero terms
+        // that cancels is +0). F - f is F + (-f) exactly, so the sign flip is the subtraction.
         for (std::int32_t e = pairs_.offset[k]; e < pairs_.offset[k + 1]; ++e) {
           const std::int32_t p = pairs_.incident[e];
-          if (!pair_active_[p]) continue;
-          if (pairs_.i[p] == k) {
-            F -= pair_force_[p];
-            T += pair_torque_a_[p];
-          } else {
-            F += pair_force_[p];
-            T += pair_torque_b_[p];
-          }
+          const bool first = pairs_.i[p] == k;
+          F += negate_if(pair_force_[p], first);
+          T += first ? pair_torque_a_[p] : pair_torque_b_[p];
         }
         const FloorContact fc = floor_contact(os_[k], s_.floor_z);
         if (fc.touching) {
@@ -746,6 +750,15 @@ class Engine {
     for (int c = 0; c < 3; ++c) {
       v[c] = std::bit_cast<double>(std::bit_cast<std::uint64_t>(v[c]) & mask);
     }
+  }
+  /// -v if neg, else v: the sign bits flipped by a mask (exactly -v; no branch).
+  [[gnu::always_inline]] static Vec3 negate_if(const Vec3& v, bool neg) {
+    const std::uint64_t mask = static_cast<std::uint64_t>(neg) << 63;
+    Vec3 out;
+    for (int c = 0; c < 3; ++c) {
+      out[c] = std::bit_cast<double>(std::bit_cast<std::uint64_t>(v[c]) ^ mask);
+    }
+    return out;
   }
   /// The pair loop's PW settings: the defaults, plus the exit for pairs proven apart.
   static constexpr PWSettings kPairLoopPW{.exit_when_separated = true};
