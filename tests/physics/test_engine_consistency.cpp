@@ -129,6 +129,7 @@ TEST(NeighbourList, NeverMissesAContactOfFastSpinningSlenderGrains) {
     e.step();
     const Grains& gs = e.grains();
     const PairList& list = e.pairs();
+    const ContactList network = e.contact_network();
     for (std::size_t a = 0; a < gs.size(); ++a) {
       for (std::size_t b = a + 1; b < gs.size(); ++b) {
         const Vec3 d = st.box.minimum_image(gs.x[b] - gs.x[a]);
@@ -136,7 +137,8 @@ TEST(NeighbourList, NeverMissesAContactOfFastSpinningSlenderGrains) {
         if (d.squaredNorm() >= rr * rr) continue;
         const OrientedSpheroid A(gs.shape[a], gs.x[a], long_axis(gs.q[a]));
         const OrientedSpheroid B(gs.shape[b], gs.x[a] + d, long_axis(gs.q[b]));
-        if (!perram_wertheim(A, B).touching) continue;
+        const PWContact pw = perram_wertheim(A, B);
+        if (!pw.touching) continue;
         ++touching_seen;
         bool listed = false;
         for (std::size_t p = 0; p < list.size() && !listed; ++p) {
@@ -145,6 +147,17 @@ TEST(NeighbourList, NeverMissesAContactOfFastSpinningSlenderGrains) {
         }
         ASSERT_TRUE(listed) << "touching pair " << a << ", " << b << " not in the list at step "
                             << step;
+        // and the engine's pair loop found it (no separation certificate skipped it), unless it
+        // touches by less than the PW tolerance can tell
+        if (pw.F < 1.0 - 1e-9) {
+          bool active = false;
+          for (const ContactRecord& r : network) {
+            active = active ||
+                     (r.i == static_cast<std::int64_t>(a) && r.j == static_cast<std::int64_t>(b));
+          }
+          ASSERT_TRUE(active) << "touching pair " << a << ", " << b << " has no force at step "
+                              << step;
+        }
       }
     }
   }

@@ -10,6 +10,7 @@
 
 #include "sedpack/contact/periodic.hpp"
 #include "sedpack/contact/perram_wertheim.hpp"
+#include "sedpack/neighbor/pair_list.hpp"
 #include "support/random_draws.hpp"
 
 using namespace sedpack;
@@ -144,3 +145,86 @@ TEST(FastPerramWertheim, SeparationExitNeverRejectsTouchingPairsAndIsOtherwiseBi
 }
 
 }  // namespace
+
+TEST(FastPairLoop, SeparationCertificateNeverAdmitsAContact) {
+  // The pair loop skips PW for a pair while its two grains' motions (grain_motion's body bound)
+  // add up to less than the gap bound of the last F it computed (separation_gap_bound). Here:
+  // separated random pairs, then each grain moved (translated mostly towards the other, and its
+  // axis turned) by amounts whose bounds add up to just under the certified gap: PW must find
+  // every moved pair apart. For spheres the bound is the exact gap, so a move of a little more
+  // than the bound along the line of centres must make them touch (the test has teeth).
+  std::mt19937_64 rng(71);
+  const double alphas[] = {0.3, 0.5, 0.6, 1.0};
+  const double rv = 2e-3, skin = 4e-4;
+  int tested = 0, sphere_overshoots_touching = 0, sphere_overshoots = 0;
+  for (int i = 0; i < 100000; ++i) {
+    const Spheroid sA = Spheroid::from_equivalent_radius(rv, alphas[i % 4]);
+    const Spheroid sB = Spheroid::from_equivalent_radius(rv, alphas[(i / 4) % 4]);
+    const Vec3 uA = random_unit(rng), uB = random_unit(rng), e = random_unit(rng);
+    const OrientedSpheroid A0(sA, Vec3::Zero(), uA), B0(sB, e, uB);
+    const double tc = 1.0 / std::sqrt(perram_wertheim(A0, B0).F);
+    const OrientedSpheroid A(sA, Vec3::Zero(), uA), B(sB, tc * uniform(rng, 1.0001, 1.3) * e, uB);
+    PWSettings exit_early;
+    exit_early.exit_when_separated = true;
+    const PWContact pw = perram_wertheim(A, B, i % 3 == 0 ? -1.0 : uniform(rng, 0.2, 0.8),
+                                         exit_early);  // F or a lower bound, as in the engine
+    ASSERT_FALSE(pw.touching);
+    const double gap = separation_gap_bound(pw.F, sA.a, sB.a);
+    if (!(gap > 0.0)) continue;
+    // The moves: a share of the gap for each grain, split between translation and turning.
+    const double budget = gap * (1.0 - 1e-9);
+    const double shareA = uniform(rng, 0.0, 1.0);
+    const auto move = [&](const Spheroid& s, const OrientedSpheroid& o, double bound, double sign,
+                          Vec3& c, Vec3& u) {
+      const double turn = s.a == s.b ? 0.0 : uniform(rng, 0.0, 1.0) * bound;
+      const Vec3 dir = (sign * e + 0.3 * random_unit(rng)).normalized();
+      Vec3 dx = dir * (bound - turn);
+      const Vec3 axis = random_unit(rng).cross(o.u).normalized();
+      // |u' - u| = 2 sin(theta / 2) = turn / b
+      const double theta = 2.0 * std::asin(std::min(1.0, turn / s.b / 2.0));
+      u = Quat(Eigen::AngleAxisd(theta, axis)) * o.u;
+      c = o.c + dx;
+      return grain_motion(dx, u, o.u, s.capsule_half_length(), s.bounding_radius(), skin).body;
+    };
+    Vec3 cA, uA2, cB, uB2;
+    const double mA = move(sA, A, shareA * budget, 1.0, cA, uA2);
+    const double mB = move(sB, B, (1.0 - shareA) * budget, -1.0, cB, uB2);
+    if (!(mA + mB < gap)) continue;  // rounding of the split: not a certified move
+    ++tested;
+    const OrientedSpheroid A2(sA, cA, uA2), B2(sB, cB, uB2);
+    ASSERT_FALSE(perram_wertheim(A2, B2).touching)
+        << "pair " << i << ": certified gap " << gap << " m, moves " << mA << " + " << mB;
+    if (sA.a == sA.b && sB.a == sB.b) {
+      // Spheres: the bound of the exact F is the gap (to 1e-12 a), so closing the gap by 1e-8 m
+      // more than it along the line of centres must make them touch.
+      ++sphere_overshoots;
+      const double exact = separation_gap_bound(perram_wertheim(A, B).F, sA.a, sB.a);
+      const Vec3 n = B.c.normalized();
+      const double half = 0.5 * (exact + 1e-8);
+      const OrientedSpheroid A3(sA, half * n, uA), B3(sB, B.c - half * n, uB);
+      sphere_overshoots_touching += perram_wertheim(A3, B3).touching ? 1 : 0;
+    }
+  }
+  EXPECT_GT(tested, 50000);
+  EXPECT_GT(sphere_overshoots, 1000);
+  EXPECT_EQ(sphere_overshoots_touching, sphere_overshoots);
+
+  // Turning alone: two parallel alpha = 0.3 grains side by side, 0.5 a apart; A turns about z
+  // in steps of 1e-3 rad, so its tip sweeps into B. While the motion bound of the turn is below
+  // the certified gap they must be apart, and they do touch before the turn reaches 90 degrees.
+  const Spheroid s = Spheroid::from_equivalent_radius(rv, 0.3);
+  const OrientedSpheroid A(s, Vec3::Zero(), Vec3::UnitX());
+  const OrientedSpheroid B(s, Vec3(0.0, 2.5 * s.a, 0.0), Vec3::UnitX());
+  const double gap = separation_gap_bound(perram_wertheim(A, B).F, s.a, s.a);
+  EXPECT_NEAR(gap, 0.5 * s.a, 1e-9 * s.a);  // side by side the bound is the exact gap
+  bool touched = false;
+  for (double th = 1e-3; th < kPi / 2 && !touched; th += 1e-3) {
+    const Vec3 u(std::cos(th), std::sin(th), 0.0);
+    const double m = grain_motion(Vec3::Zero(), u, A.u, s.capsule_half_length(), s.b, skin).body;
+    touched = perram_wertheim(OrientedSpheroid(s, Vec3::Zero(), u), B).touching;
+    if (m < gap) {
+      ASSERT_FALSE(touched) << "turned by " << th << " rad, bound " << m;
+    }
+  }
+  EXPECT_TRUE(touched);
+}

@@ -219,4 +219,15 @@ inline PWContact perram_wertheim(const OrientedSpheroid& A, const OrientedSphero
   return out;
 }
 
+/// A lower bound on the gap between the surfaces of two spheroids whose contact function is F
+/// (or any lower bound of it, such as the S of a PW iterate), with semi-minor axes a_A and a_B:
+/// (sqrt(F) - 1 - 1e-12)(a_A + a_B), negative when F is not clearly above 1. Why: F > 1 means
+/// the grains scaled by sqrt(F) about their centres do not overlap; a spheroid contains the ball
+/// of radius a about its centre and is convex, so scaled by t it contains its parallel body at
+/// distance (t - 1) a; the 1e-12 covers the rounding of F and of the root.
+[[nodiscard]] inline double separation_gap_bound(double F, double a_A, double a_B) {
+  if (!(F > 1.0)) return -1.0;
+  return (std::sqrt(F) - 1.0 - 1e-12) * (a_A + a_B);
+}
+
 }  // namespace sedpack

@@ -149,6 +149,7 @@ class Engine {
     u_fluid_.assign(n, Vec3::Zero());
     floor_spring_.assign(n, Vec3::Zero());
     floor_active_.assign(n, 0);
+    motion_.assign(n, 0.0);
     update_angular_velocity();
   }
 
@@ -190,6 +191,7 @@ class Engine {
     ar(pairs_.spring);
     ar(pairs_.x_ref);
     ar(pairs_.u_ref);
+    ar(pairs_.gap);
     ar(pairs_.builds);
     ar(floor_spring_);
     ar(f_ext_);
@@ -208,6 +210,7 @@ class Engine {
     ar(valid);
     forces_valid_ = valid != 0;
     pairs_.build_incidence(g_.size());
+    refresh_motion();
     pair_force_.resize(pairs_.size());
     pair_torque_a_.resize(pairs_.size());
     pair_torque_b_.resize(pairs_.size());
@@ -338,6 +341,7 @@ class Engine {
   void prepare_pairs(bool stale) {
     if (stale) {
       pairs_.rebuild(g_, s_.box, pair_shapes_, s_.skin);
+      motion_.assign(g_.size(), 0.0);  // x = x_ref and u = u_ref now
     }
     const std::size_t np = pairs_.size();
     pair_force_.resize(np);
@@ -396,7 +400,9 @@ class Engine {
           // overlap, so testing the capsules again here cost more (three dependent divisions and
           // unpredictable clamps per pair) than the PW solves it saved, which prove the other
           // ~20 % apart at their first iterate (docs/PERFORMANCE.md, third round).
-          const bool pass = d.squaredNorm() < rr * rr;
+          // A pair with a separation certificate (PairList::gap) cannot touch while the two
+          // grains' motions since the build add up to less than the certified gap: no PW solve.
+          const bool pass = d.squaredNorm() < rr * rr && motion_[a] + motion_[b] >= pairs_.gap[p];
           cand[nc] = static_cast<std::int32_t>(p);
           cand_d[nc] = d;
           nc += pass ? 1 : 0;
@@ -417,6 +423,7 @@ class Engine {
           // that end not touching cost one iteration instead of two or three.
           const PWContact pw = perram_wertheim(os_[a], B, pairs_.lambda[p], kPairLoopPW);
           pairs_.lambda[p] = pw.lambda;
+          pairs_.gap[p] = certified_gap(pw, a, b);
           touch[nt] = {p, pw.normal, pw.point, B.c, pw.overlap};
           nt += pw.touching ? 1 : 0;
         }
@@ -686,13 +693,29 @@ class Engine {
         kick_grain<false>(k, hk);  // drift_grain sets w
         if (!drift_grain(k, hd)) bad = 1;
       }
-      if (have_ref && capsule_moved(image_(g_.x[k] - pairs_.x_ref[k]), long_axis(g_.q[k]),
-                                    pairs_.u_ref[k], capsule_[k].half_length, skin)) {
-        moved = 1;
+      if (have_ref) {
+        const GrainMotion gm = motion_of(k, skin);
+        motion_[k] = gm.body;
+        if (gm.stale) moved = 1;
       }
     }
     check_finite(bad);
     return moved != 0;
+  }
+
+  /// Grain k's motion since the last build (the staleness test and the certificate bound).
+  [[gnu::always_inline]] GrainMotion motion_of(std::int64_t k, double skin) const {
+    return grain_motion(image_(g_.x[k] - pairs_.x_ref[k]), long_axis(g_.q[k]), pairs_.u_ref[k],
+                        capsule_[k].half_length, radius_[k], skin);
+  }
+  /// motion_ of the current state: zero right after a build, else recomputed (after a load).
+  void refresh_motion() {
+    const std::size_t n = g_.size();
+    motion_.assign(n, 0.0);
+    if (pairs_.x_ref.size() != n || pairs_.u_ref.size() != n) return;
+    for (std::size_t k = 0; k < n; ++k) {
+      motion_[k] = motion_of(static_cast<std::int64_t>(k), s_.skin).body;
+    }
   }
 
   void check_finite(int bad) const {
@@ -751,6 +774,14 @@ class Engine {
       v[c] = std::bit_cast<double>(std::bit_cast<std::uint64_t>(v[c]) & mask);
     }
   }
+  /// The separation certificate of a pair that PW found apart (else -1): the gap bound of its F
+  /// (separation_gap_bound), referred to the last build's configuration by subtracting the two
+  /// grains' motions since then (triangle inequality).
+  [[nodiscard]] double certified_gap(const PWContact& pw, std::int32_t a, std::int32_t b) const {
+    if (pw.touching || !(pw.F > 1.0)) return -1.0;
+    return separation_gap_bound(pw.F, capsule_[a].radius, capsule_[b].radius) -
+           (motion_[a] + motion_[b]);
+  }
   /// -v if neg, else v: the sign bits flipped by a mask (exactly -v; no branch).
   [[gnu::always_inline]] static Vec3 negate_if(const Vec3& v, bool neg) {
     const std::uint64_t mask = static_cast<std::uint64_t>(neg) << 63;
@@ -792,6 +823,7 @@ class Engine {
   std::vector<OrientedSpheroid> os_;
   std::vector<Vec3> f_ext_, t_ext_, u_fluid_;
   std::vector<double> beta_;
+  std::vector<double> motion_;  ///< GrainMotion::body of each grain since the last build [m]
   std::vector<Vec3> pair_force_, pair_torque_a_, pair_torque_b_;
   std::vector<std::uint8_t> pair_active_;
   std::vector<double> pair_fn_, pair_ft_, pair_overlap_;

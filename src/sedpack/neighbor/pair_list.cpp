@@ -164,8 +164,9 @@ bool PairList::stale(const Grains& g, const PeriodicXY& box, const PairShapes& s
   int moved = 0;
 #pragma omp parallel for reduction(| : moved) schedule(static) if (n >= 256)
   for (std::int64_t k = 0; k < n; ++k) {
-    if (capsule_moved(box.minimum_image(g.x[k] - x_ref[k]), long_axis(g.q[k]), u_ref[k],
-                      shapes.half_length[k], skin)) {
+    if (grain_motion(box.minimum_image(g.x[k] - x_ref[k]), long_axis(g.q[k]), u_ref[k],
+                     shapes.half_length[k], shapes.radius[k], skin)
+            .stale) {
       moved = 1;
     }
   }
@@ -193,6 +194,7 @@ void PairList::rebuild(const Grains& g, const PeriodicXY& box, const PairShapes&
   j = std::move(nj);
   lambda = std::move(nl);
   spring = std::move(ns);
+  gap.assign(i.size(), -1.0);
   build_incidence(g.size());
   x_ref = g.x;
   u_ref = long_axes(g);

@@ -48,14 +48,24 @@ std::vector<std::pair<std::int32_t, std::int32_t>> brute_force_pairs(const Grain
                                                                      const PairShapes& shapes,
                                                                      double skin);
 
-/// True when grain k may have left the list's skin: |dx| + h |du| > skin / 2 (see the file
-/// comment), with dx the minimum-image displacement and du the change of the long axis since the
-/// build. For h = 0 exactly |dx|^2 > skin^2 / 4.
-[[nodiscard]] inline bool capsule_moved(const Vec3& dx, const Vec3& u, const Vec3& u_ref, double h,
-                                        double skin) {
+/// How far grain k may have moved since the list's build, from its minimum-image displacement
+/// dx and the change of its long axis u - u_ref: `stale` when its capsule may have left the skin,
+/// |dx| + h |du| > skin / 2 (see the file comment; for h = 0 exactly |dx|^2 > skin^2 / 4), and
+/// `body`, a bound on how far any point of the spheroid itself has moved: |dx| + b |du| (b the
+/// semi-major axis; a point at distance rho <= b from the centre moves by at most rho |du| when
+/// the axis turns from u_ref to u, the twist about u leaving the body unchanged), and |dx| for a
+/// sphere (h = 0), which turning leaves unchanged.
+struct GrainMotion {
+  bool stale = false;
+  double body = 0.0;  ///< [m]
+};
+[[nodiscard]] inline GrainMotion grain_motion(const Vec3& dx, const Vec3& u, const Vec3& u_ref,
+                                              double h, double b, double skin) {
   const double dx2 = dx.squaredNorm();
-  if (h == 0.0) return dx2 > 0.25 * skin * skin;
-  return std::sqrt(dx2) + h * (u - u_ref).norm() > 0.5 * skin;
+  const double dxn = std::sqrt(dx2);
+  if (h == 0.0) return {dx2 > 0.25 * skin * skin, dxn};
+  const double dun = (u - u_ref).norm();
+  return {dxn + h * dun > 0.5 * skin, dxn + b * dun};
 }
 
 class PairList {
@@ -65,6 +75,11 @@ class PairList {
   // --- history, one entry per pair ---
   std::vector<double> lambda;  ///< last PW maximiser, <= 0 when none (cold start)
   std::vector<Vec3> spring;    ///< tangential spring xi_t [m], zero when not in contact
+  /// A separation certificate: a lower bound on the gap between the two grains' surfaces in the
+  /// configuration of the last build (x_ref, u_ref) [m], or -1 when there is none. While the
+  /// grains' GrainMotion::body bounds add up to less, the pair cannot touch (the engine then skips
+  /// its PW solve). Every rebuild clears it (the reference changes).
+  std::vector<double> gap;
   // --- incidence: pairs of grain g are incident[offset[g] .. offset[g+1]) ---
   std::vector<std::int32_t> offset, incident;
   // --- rebuild bookkeeping ---
@@ -74,7 +89,7 @@ class PairList {
 
   [[nodiscard]] std::size_t size() const { return i.size(); }
   /// True when some grain's capsule may have moved by more than skin/2 since the last build
-  /// (capsule_moved), or there was no build.
+  /// (grain_motion), or there was no build.
   [[nodiscard]] bool stale(const Grains& g, const PeriodicXY& box, const PairShapes& shapes,
                            double skin) const;
   /// Rebuilds the list, keeping the history of pairs present before and after.
