@@ -19,6 +19,11 @@ struct PeriodicXY {
   }
   /// Position wrapped into [0, lx) x [0, ly).
   [[nodiscard]] Vec3 wrap(Vec3 p) const {
+    // Inside already (every grain on almost every step): p unchanged, which is what the general
+    // formula gives too (floor of a quotient in [0, 1) is 0, and p - 0 = p), without its two
+    // divisions and floor calls. (The two differ only for p = -0, which the formula turns into
+    // +0, and for p the largest double below l, whose quotient may round up to 1.)
+    if (p.x() >= 0.0 && p.x() < lx && p.y() >= 0.0 && p.y() < ly) return p;
     p.x() -= lx * std::floor(p.x() / lx);
     p.y() -= ly * std::floor(p.y() / ly);
     if (p.x() >= lx) p.x() -= lx;  // guards rounding of values just below 0
