@@ -355,7 +355,7 @@ class Engine {
     floor_ft_.resize(g_.size());
   }
 
-  void compute_forces() {
+  [[gnu::flatten]] void compute_forces() {
     const auto n = static_cast<std::int64_t>(g_.size());
     const auto np = static_cast<std::int64_t>(pairs_.size());
     const double dt = s_.dt;
