@@ -3,6 +3,9 @@
 // CSV the file, the line and the column.
 #include <gtest/gtest.h>
 
+#include <cstdint>
+#include <cstring>
+
 #include "cli_harness.hpp"
 
 namespace sedpack::regression {
@@ -108,6 +111,28 @@ TEST(CliErrors, ResumeWithoutCheckpointIsRejected) {
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find((tmp / "empty" / "checkpoint.bin").string()), std::string::npos) << r.err;
   EXPECT_TRUE(fs::is_empty(tmp / "empty"));
+}
+
+TEST(CliErrors, ResumeFromAnotherCheckpointFormatIsRejectedAndLeftAlone) {
+  // A checkpoint starts with its format string (a 64-bit length, then the characters); one of
+  // another format version (here version 1, before the pair list kept its build reference) is
+  // refused with a message saying so, and one that is not a checkpoint at all likewise.
+  TempDir tmp;
+  for (const std::string& magic : {std::string("SEDPACK-CHECKPOINT-1"), std::string("GARBAGE!")}) {
+    const fs::path dir = tmp / ("old_" + std::to_string(magic.size()));
+    fs::create_directories(dir);
+    std::string bytes(8, '\0');
+    const std::uint64_t n = magic.size();
+    std::memcpy(bytes.data(), &n, sizeof n);
+    bytes += magic + "rest of an old checkpoint";
+    write_text(dir / "checkpoint.bin", bytes);
+    const Outcome r = sedpack(tmp, {"run", "--resume", dir.string()});
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find((dir / "checkpoint.bin").string()), std::string::npos) << r.err;
+    const char* why = magic == "GARBAGE!" ? "not a sedpack checkpoint" : "another sedpack version";
+    EXPECT_NE(r.err.find(why), std::string::npos) << r.err;
+    EXPECT_EQ(slurp(dir / "checkpoint.bin"), bytes);  // nothing overwritten
+  }
 }
 
 }  // namespace
