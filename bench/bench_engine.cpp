@@ -43,6 +43,7 @@
 #include <vector>
 
 #include "sedpack/config/config.hpp"
+#include "sedpack/contact/capsule.hpp"
 #include "sedpack/engine/factory.hpp"
 #include "sedpack/io/particles_csv.hpp"
 #include "sedpack/setup/initial_state.hpp"

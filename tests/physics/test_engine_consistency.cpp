@@ -8,6 +8,7 @@
 #include <cstring>
 
 #include "engine_fixture.hpp"
+#include "sedpack/contact/capsule.hpp"
 #include "sedpack/setup/initial_state.hpp"
 
 using namespace sedpack;

@@ -24,7 +24,6 @@
 #include <vector>
 
 #include "sedpack/config/params.hpp"
-#include "sedpack/contact/capsule.hpp"
 #include "sedpack/contact/floor.hpp"
 #include "sedpack/contact/periodic.hpp"
 #include "sedpack/contact/perram_wertheim.hpp"
