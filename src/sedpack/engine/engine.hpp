@@ -234,7 +234,7 @@ class Engine {
     ++steps_;
     prepare_pairs(stale);
     t0 = lap(Phase::Neighbour, t0);
-    compute_forces();
+    compute_forces<true>();  // the shapes were set by kick_drift
     t0 = clock();
     kick_store(0.5 * dt);  // the second kick and store_net_forces, fused likewise
     lap(Phase::Integrate, t0);
@@ -354,6 +354,17 @@ class Engine {
     floor_ft_.resize(g_.size());
   }
 
+  /// os_[k] for the current state of grain k, its long axis u given. Shape scalars cached at
+  /// construction (the same expressions, so the same bits).
+  void set_shape(std::int64_t k, const Vec3& u) {
+    OrientedSpheroid& o = os_[k];
+    o = shape_os_[k];
+    o.c = g_.x[k];
+    o.u = u;
+  }
+
+  /// Forces of the current state; kShapesSet: os_ is already up to date (kick_drift sets it).
+  template <bool kShapesSet = false>
   [[gnu::flatten]] void compute_forces() {
     const auto n = static_cast<std::int64_t>(g_.size());
     const auto np = static_cast<std::int64_t>(pairs_.size());
@@ -363,15 +374,11 @@ class Engine {
 #pragma omp parallel if (parallel_)
     {
       const MinimumImage image = image_;  // a local copy: the pair loop's stores cannot alias it
+      if constexpr (!kShapesSet) {
 #pragma omp for schedule(static)
-      for (std::int64_t k = 0; k < n; ++k) {
-        // Shape scalars cached at construction (the same expressions, so the same bits).
-        OrientedSpheroid& o = os_[k];
-        o = shape_os_[k];
-        o.c = g_.x[k];
-        o.u = long_axis(g_.q[k]);
+        for (std::int64_t k = 0; k < n; ++k) set_shape(k, long_axis(g_.q[k]));
+        lap_in_region(Phase::Shapes, t0);
       }
-      lap_in_region(Phase::Shapes, t0);
       // ---- pair loop: bounding spheres, then the narrow phase (PW) ----
       // (The mid phase, bounding capsules, is in the pair-list rebuild: neighbor/pair_list.hpp.)
       // In blocks of kPairBlock pairs, one phase at a time: the bounding-sphere test over the
@@ -692,8 +699,10 @@ class Engine {
         kick_grain<false>(k, hk);  // drift_grain sets w
         if (!drift_grain(k, hd)) bad = 1;
       }
+      const Vec3 u = long_axis(g_.q[k]);
+      set_shape(k, u);
       if (have_ref) {
-        const GrainMotion gm = motion_of(k, skin);
+        const GrainMotion gm = motion_of(k, u, skin);
         motion_[k] = gm.body;
         if (gm.stale) moved = 1;
       }
@@ -703,8 +712,8 @@ class Engine {
   }
 
   /// Grain k's motion since the last build (the staleness test and the certificate bound).
-  [[gnu::always_inline]] GrainMotion motion_of(std::int64_t k, double skin) const {
-    return grain_motion(image_(g_.x[k] - pairs_.x_ref[k]), long_axis(g_.q[k]), pairs_.u_ref[k],
+  [[gnu::always_inline]] GrainMotion motion_of(std::int64_t k, const Vec3& u, double skin) const {
+    return grain_motion(image_(g_.x[k] - pairs_.x_ref[k]), u, pairs_.u_ref[k],
                         capsule_[k].half_length, radius_[k], skin);
   }
   /// motion_ of the current state: zero right after a build, else recomputed (after a load).
@@ -713,7 +722,7 @@ class Engine {
     motion_.assign(n, 0.0);
     if (pairs_.x_ref.size() != n || pairs_.u_ref.size() != n) return;
     for (std::size_t k = 0; k < n; ++k) {
-      motion_[k] = motion_of(static_cast<std::int64_t>(k), s_.skin).body;
+      motion_[k] = motion_of(static_cast<std::int64_t>(k), long_axis(g_.q[k]), s_.skin).body;
     }
   }
 
