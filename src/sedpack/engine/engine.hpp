@@ -213,6 +213,7 @@ class Engine {
     pair_force_.resize(pairs_.size());
     pair_torque_a_.resize(pairs_.size());
     pair_torque_b_.resize(pairs_.size());
+    slots_dirty_ = true;
     for (std::size_t k = 0; k < g_.size(); ++k) {
       os_[k] = OrientedSpheroid(g_.shape[k], g_.x[k], long_axis(g_.q[k]));
     }
@@ -340,6 +341,7 @@ class Engine {
   void prepare_pairs(bool stale) {
     if (stale) {
       pairs_.rebuild(g_, s_.box, pair_shapes_, s_.skin);
+      slots_dirty_ = true;
       motion_.assign(g_.size(), 0.0);  // x = x_ref and u = u_ref now
     }
     const std::size_t np = pairs_.size();
@@ -374,6 +376,7 @@ class Engine {
 #pragma omp parallel if (parallel_)
     {
       const MinimumImage image = image_;  // a local copy: the pair loop's stores cannot alias it
+      const bool slots_dirty = slots_dirty_;
       if constexpr (!kShapesSet) {
 #pragma omp for schedule(static)
         for (std::int64_t k = 0; k < n; ++k) set_shape(k, long_axis(g_.q[k]));
@@ -394,8 +397,10 @@ class Engine {
         std::int32_t cand[kPairBlock];
         Vec3 cand_d[kPairBlock];
         int nc = 0;
+        std::uint8_t was_on[kPairBlock];
         for (int m = 0; m < len; ++m) {
           const std::int64_t p = p0 + m;
+          was_on[m] = slots_dirty ? 1 : pair_active_[p];
           pair_active_[p] = 0;
           pair_overlap_[p] = 0.0;
           const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
@@ -453,13 +458,19 @@ class Engine {
         }
         // The spring of a pair not in contact is reset (+0, as setZero()), and its force and
         // torques are +0 for the gather: masks, no branch.
+        // A pair not in contact holds +0 spring, force and torques. Only a pair that was in
+        // contact at the last evaluation can hold anything else (the others were zeroed when
+        // their contact ended; after a rebuild or a load, slots_dirty_ makes every pair count as
+        // such). Contacts that end are rare, so the branch is predictable and the loop writes
+        // almost nothing.
         for (int m = 0; m < len; ++m) {
           const std::int64_t p = p0 + m;
-          const bool on = pair_active_[p] != 0;
-          keep_if(pairs_.spring[p], on);
-          keep_if(pair_force_[p], on);
-          keep_if(pair_torque_a_[p], on);
-          keep_if(pair_torque_b_[p], on);
+          if (was_on[m] && !pair_active_[p]) {
+            pairs_.spring[p].setZero();
+            pair_force_[p].setZero();
+            pair_torque_a_[p].setZero();
+            pair_torque_b_[p].setZero();
+          }
         }
       }
       lap_in_region(Phase::PairLoop, t0);
@@ -533,6 +544,7 @@ class Engine {
     for (; p < np; ++p) m4[0] = std::max(m4[0], pair_overlap_[p]);
     const double mo = std::max(std::max(m4[0], m4[1]), std::max(m4[2], m4[3]));
     max_overlap_ratio_ = mo;
+    slots_dirty_ = false;
     if (!(mo <= s_.max_overlap_ratio)) {
       report_runaway();
     }
@@ -812,6 +824,10 @@ class Engine {
   double time_ = 0.0;
   std::int64_t steps_ = 0;
   bool forces_valid_ = false;
+  /// The per-pair slots (pair_active_, the forces, torques and springs of pairs not in contact)
+  /// may not describe the current list: after a rebuild or a load. The next force evaluation
+  /// then writes every slot.
+  bool slots_dirty_ = true;
   double max_overlap_ratio_ = 0.0;
   // cold per-grain constants
   std::vector<double> radius_, inv_mass_, gamma_, weight_ref_;
