@@ -197,6 +197,38 @@ TEST(NeighbourList, RebuildsForRotationAloneBeforeASweepingTipTouches) {
   EXPECT_EQ(e.diagnostics(SettleCriterion{}).contacts, 1);  // and the engine saw the contact
 }
 
+TEST(EngineForces, RunawayOverlapStopsTheRunAndNamesThePair) {
+  // The largest overlap ratio is reduced inside the pair loop (only pairs in contact hold one).
+  // Among three pairs in contact, the deepest (grains 1 and 2, 0.6 a) exceeds the 0.5 limit: the
+  // engine must stop with both ids named; a limit above it lets the same state pass.
+  const Spheroid s = paper_grain(1.0);
+  Grains g;
+  g.add(0, s, 2700.0, Vec3(0.05, 0.05, 0.05), Quat::Identity(), false);
+  g.add(1, s, 2700.0, Vec3(0.05 + 1.9 * s.a, 0.05, 0.05), Quat::Identity(), false);
+  g.add(2, s, 2700.0, Vec3(0.05 + 3.3 * s.a, 0.05, 0.05), Quat::Identity(), false);
+  g.add(3, s, 2700.0, Vec3(0.05, 0.05 + 1.95 * s.a, 0.05), Quat::Identity(), false);
+  const Config c = isolated_config();
+  EngineSettings st = make_engine_settings(c, auto_dt(g, c));
+  st.floor_z = -1.0;
+  {
+    QuiescentEngine e(g, st, make_contact_law(c), QuiescentFluid(0.0, st.gravity));
+    try {
+      e.refresh_forces();
+      FAIL() << "no runaway reported";
+    } catch (const SimulationError& ex) {
+      EXPECT_NE(std::string(ex.what()).find("grains id 1 and id 2"), std::string::npos)
+          << ex.what();
+      EXPECT_NE(std::string(ex.what()).find("overlap / a = 0.6"), std::string::npos) << ex.what();
+    }
+  }
+  st.max_overlap_ratio = 0.61;
+  QuiescentEngine e(g, st, make_contact_law(c), QuiescentFluid(0.0, st.gravity));
+  e.refresh_forces();
+  const StepDiagnostics d = e.diagnostics(SettleCriterion{});
+  EXPECT_EQ(d.contacts, 3);
+  EXPECT_NEAR(d.max_overlap_ratio, 0.6, 1e-9);
+}
+
 TEST(EngineForces, MatchDirectAllPairsEvaluation) {
   // Every pair by brute force: bounding spheres, then cold-started PW, the same contact law with
   // a fresh spring (its first increment is v_t dt), the floor, gravity. The engine's cell list,

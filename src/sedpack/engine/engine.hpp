@@ -373,6 +373,7 @@ class Engine {
     const double dt = s_.dt;
     double t0 = clock();
     fluid_.begin_step(g_, dt);
+    double overlap_max = 0.0;  // the largest pair_overlap_ (a max is exact: any order, same bits)
 #pragma omp parallel if (parallel_)
     {
       const MinimumImage image = image_;  // a local copy: the pair loop's stores cannot alias it
@@ -390,7 +391,7 @@ class Engine {
       // (results are per pair, so the same bits); the pass/fail branches that a pair-by-pair loop
       // mispredicts for about a third of the pairs become loop counts.
       const std::int64_t nblocks = (np + kPairBlock - 1) / kPairBlock;
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) reduction(max : overlap_max)
       for (std::int64_t blk = 0; blk < nblocks; ++blk) {
         const std::int64_t p0 = blk * kPairBlock;
         const int len = static_cast<int>(std::min<std::int64_t>(kPairBlock, np - p0));
@@ -402,7 +403,6 @@ class Engine {
           const std::int64_t p = p0 + m;
           was_on[m] = slots_dirty ? 1 : pair_active_[p];
           pair_active_[p] = 0;
-          pair_overlap_[p] = 0.0;
           const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
           const Vec3 d = image(g_.x[b] - g_.x[a]);
           const double rr = radius_[a] + radius_[b];
@@ -455,6 +455,7 @@ class Engine {
           pair_fn_[p] = cf.fn;
           pair_ft_[p] = cf.ft;
           pair_overlap_[p] = tc.overlap / std::min(capsule_[a].radius, capsule_[b].radius);
+          overlap_max = std::max(overlap_max, pair_overlap_[p]);  // as before: a NaN is skipped
         }
         // The spring of a pair not in contact is reset (+0, as setZero()), and its force and
         // torques are +0 for the gather: masks, no branch.
@@ -466,6 +467,7 @@ class Engine {
         for (int m = 0; m < len; ++m) {
           const std::int64_t p = p0 + m;
           if (was_on[m] && !pair_active_[p]) {
+            pair_overlap_[p] = 0.0;
             pairs_.spring[p].setZero();
             pair_force_[p].setZero();
             pair_torque_a_[p].setZero();
@@ -534,15 +536,9 @@ class Engine {
       }
       lap_in_region(Phase::Gather, t0);
     }
-    // Maximum overlap: four independent running maxima (a max is exact, so the result is the
-    // same as one serial pass; one chain of dependent maxsd was ~2 % of a settled-bed step).
-    double m4[4] = {0.0, 0.0, 0.0, 0.0};
-    std::int64_t p = 0;
-    for (; p + 4 <= np; p += 4) {
-      for (int l = 0; l < 4; ++l) m4[l] = std::max(m4[l], pair_overlap_[p + l]);
-    }
-    for (; p < np; ++p) m4[0] = std::max(m4[0], pair_overlap_[p]);
-    const double mo = std::max(std::max(m4[0], m4[1]), std::max(m4[2], m4[3]));
+    // Maximum overlap: the pair loop's max reduction over the pairs in contact (the others hold
+    // 0, the reduction's start), the same value as a pass over all pairs.
+    const double mo = overlap_max;
     max_overlap_ratio_ = mo;
     slots_dirty_ = false;
     if (!(mo <= s_.max_overlap_ratio)) {
