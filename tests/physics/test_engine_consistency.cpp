@@ -65,7 +65,7 @@ TEST(NeighbourList, SameListForAnyThreadCount) {
   EXPECT_TRUE(one == two);
 }
 
-TEST(NeighbourList, CapsuleListShorterThanBoundingSphereListAndASupersetOfIt) {
+TEST(NeighbourList, CapsuleListIsAShorterSubsetOfTheBoundingSphereList) {
   // The capsule test only removes pairs: the list is the bounding-sphere list minus the pairs
   // whose capsules are further apart than the skin, and for spheres the two lists are equal.
   const Grains g = random_cloud(800, 0.04, 0.05, 9, 0.1);

@@ -91,7 +91,8 @@ struct NoPhaseTimers {
 /// Wall-clock seconds per phase, summed over steps (benchmarks instantiate
 /// Engine<Law, Fluid, PhaseTimers>: a different type, so no ODR clash with the library's engine).
 /// Pair loop = bounding-sphere test and PW plus the contact law; Gather = per-grain sum,
-/// floor, buoyancy and drag; Integrate = kicks, drift and the net-force store.
+/// floor, buoyancy and drag; Integrate = kicks, drift (with the grains' shapes and the staleness
+/// test) and the net-force store. Shapes is counted only outside step() (refresh_forces).
 struct PhaseTimers {
   static constexpr bool enabled = true;
   double seconds[static_cast<int>(Phase::Count)] = {};
@@ -215,7 +216,7 @@ class Engine {
     pair_torque_b_.resize(pairs_.size());
     slots_dirty_ = true;
     for (std::size_t k = 0; k < g_.size(); ++k) {
-      os_[k] = OrientedSpheroid(g_.shape[k], g_.x[k], long_axis(g_.q[k]));
+      set_shape(static_cast<std::int64_t>(k), long_axis(g_.q[k]));
     }
   }
 
@@ -457,8 +458,6 @@ class Engine {
           pair_overlap_[p] = tc.overlap / std::min(capsule_[a].radius, capsule_[b].radius);
           overlap_max = std::max(overlap_max, pair_overlap_[p]);  // as before: a NaN is skipped
         }
-        // The spring of a pair not in contact is reset (+0, as setZero()), and its force and
-        // torques are +0 for the gather: masks, no branch.
         // A pair not in contact holds +0 spring, force and torques. Only a pair that was in
         // contact at the last evaluation can hold anything else (the others were zeroed when
         // their contact ended; after a rebuild or a load, slots_dirty_ makes every pair count as
@@ -782,14 +781,6 @@ class Engine {
   static constexpr std::size_t kMinGrainsForThreads = 256;
   /// Pairs per block of the pair loop (the block's lists live on the stack: ~10 KB).
   static constexpr std::int64_t kPairBlock = 64;
-  /// v if keep, else +0 in every component (bit masks: no branch, and exactly what setZero()
-  /// stores).
-  static void keep_if(Vec3& v, bool keep) {
-    const std::uint64_t mask = 0 - static_cast<std::uint64_t>(keep);
-    for (int c = 0; c < 3; ++c) {
-      v[c] = std::bit_cast<double>(std::bit_cast<std::uint64_t>(v[c]) & mask);
-    }
-  }
   /// The separation certificate of a pair that PW found apart (else -1): the gap bound of its F
   /// (separation_gap_bound), referred to the last build's configuration by subtracting the two
   /// grains' motions since then (triangle inequality).
