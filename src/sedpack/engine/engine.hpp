@@ -104,19 +104,15 @@ class Engine {
   Engine(Grains grains, const EngineSettings& s, const Law& law, Fluid fluid)
       : g_(std::move(grains)), s_(s), law_(law), fluid_(std::move(fluid)) {
     const std::size_t n = g_.size();
-    radius_.resize(n);
     inv_mass_.resize(n);
     drag_.resize(n);
     gamma_.resize(n);
     weight_ref_.resize(n);
     shape_os_.resize(n);
-    capsule_.resize(n);
     volume_.resize(n);
     for (std::size_t k = 0; k < n; ++k) {
       const Spheroid& sh = g_.shape[k];
-      radius_[k] = sh.bounding_radius();
       shape_os_[k] = OrientedSpheroid(sh, Vec3::Zero(), Vec3::UnitZ());
-      capsule_[k] = {sh.capsule_half_length(), sh.capsule_radius()};
       volume_[k] = sh.volume();
       inv_mass_[k] = g_.fixed[k] ? 0.0 : 1.0 / g_.mass[k];
       drag_[k] = DragShape::make(sh);
@@ -406,7 +402,7 @@ class Engine {
           pair_active_[p] = 0;
           const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
           const Vec3 d = image(g_.x[b] - g_.x[a]);
-          const double rr = radius_[a] + radius_[b];
+          const double rr = pair_shapes_.radius[a] + pair_shapes_.radius[b];
           // Only the bounding spheres: the list holds just the pairs whose capsules were within
           // the skin at the rebuild (the capsule test is done there), and of these ~80 % still
           // overlap, so testing the capsules again here cost more (three dependent divisions and
@@ -455,7 +451,8 @@ class Engine {
           pair_torque_b_[p] = rb.cross(cf.on_b);
           pair_fn_[p] = cf.fn;
           pair_ft_[p] = cf.ft;
-          pair_overlap_[p] = tc.overlap / std::min(capsule_[a].radius, capsule_[b].radius);
+          pair_overlap_[p] =
+              tc.overlap / std::min(pair_shapes_.cap_radius[a], pair_shapes_.cap_radius[b]);
           overlap_max = std::max(overlap_max, pair_overlap_[p]);  // as before: a NaN is skipped
         }
         // A pair not in contact holds +0 spring, force and torques. Only a pair that was in
@@ -721,7 +718,7 @@ class Engine {
   /// Grain k's motion since the last build (the staleness test and the certificate bound).
   [[gnu::always_inline]] GrainMotion motion_of(std::int64_t k, const Vec3& u, double skin) const {
     return grain_motion(image_(g_.x[k] - pairs_.x_ref[k]), u, pairs_.u_ref[k],
-                        capsule_[k].half_length, radius_[k], skin);
+                        pair_shapes_.half_length[k], pair_shapes_.radius[k], skin);
   }
   /// motion_ of the current state: zero right after a build, else recomputed (after a load).
   void refresh_motion() {
@@ -786,7 +783,7 @@ class Engine {
   /// grains' motions since then (triangle inequality).
   [[nodiscard]] double certified_gap(const PWContact& pw, std::int32_t a, std::int32_t b) const {
     if (pw.touching || !(pw.F > 1.0)) return -1.0;
-    return separation_gap_bound(pw.F, capsule_[a].radius, capsule_[b].radius) -
+    return separation_gap_bound(pw.F, pair_shapes_.cap_radius[a], pair_shapes_.cap_radius[b]) -
            (motion_[a] + motion_[b]);
   }
   /// -v if neg, else v: the sign bits flipped by a mask (exactly -v; no branch).
@@ -817,16 +814,12 @@ class Engine {
   bool slots_dirty_ = true;
   double max_overlap_ratio_ = 0.0;
   // cold per-grain constants
-  std::vector<double> radius_, inv_mass_, gamma_, weight_ref_;
+  std::vector<double> inv_mass_, gamma_, weight_ref_;
   std::vector<DragShape> drag_;
-  struct Capsule {
-    double half_length, radius;
-  };
-  PairShapes pair_shapes_;                     ///< what the pair-list rebuild needs
+  PairShapes pair_shapes_;  ///< bounding radius and capsule per grain (list, pair loop, motion)
   std::vector<std::uint8_t> symmetric_top_;    ///< I_1 == I_2: the exact symmetric-top drift
   std::vector<double> inv_iperp_, spin_coef_;  ///< 1 / I_perp and 1/I_3 - 1/I_perp
   std::vector<OrientedSpheroid> shape_os_;     ///< shape scalars of os_ (centre and axis unset)
-  std::vector<Capsule> capsule_;
   std::vector<double> volume_;
   double kick_h_ = -1.0;                   ///< h of the cached kick factors
   std::vector<Vec3> kick_rate_, kick_hf_;  ///< gamma / I_c and h (1 - e^-x)/x, per grain

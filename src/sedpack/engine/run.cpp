@@ -29,7 +29,7 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-constexpr char kMagic[] = "SEDPACK-CHECKPOINT-2";  // 2: the pair list keeps u_ref
+constexpr char kMagic[] = "SEDPACK-CHECKPOINT-2";  // 2: the pair list keeps u_ref and gap
 
 const char* reason_name(StopReason r) {
   switch (r) {
