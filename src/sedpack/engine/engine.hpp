@@ -371,6 +371,7 @@ class Engine {
     double t0 = clock();
     fluid_.begin_step(g_, dt);
     double overlap_max = 0.0;  // the largest pair_overlap_ (a max is exact: any order, same bits)
+    const bool prefetch = n >= kPrefetchMinGrains;
 #pragma omp parallel if (parallel_)
     {
       const MinimumImage image = image_;  // a local copy: the pair loop's stores cannot alias it
@@ -400,6 +401,7 @@ class Engine {
           const std::int64_t p = p0 + m;
           was_on[m] = slots_dirty ? 1 : pair_active_[p];
           pair_active_[p] = 0;
+          if (prefetch && p + kPairAhead < np) prefetch_pair(p + kPairAhead);
           const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
           const Vec3 d = image(g_.x[b] - g_.x[a]);
           const double rr = pair_shapes_.radius[a] + pair_shapes_.radius[b];
@@ -490,6 +492,7 @@ class Engine {
         // by the pair loop), and adding a zero leaves F and T unchanged bit for bit, because
         // neither can be -0 (both start at +0 or a non-zero value, and a sum of non-zero terms
         // that cancels is +0). F - f is F + (-f) exactly, so the sign flip is the subtraction.
+        if (prefetch && k + kGatherAhead < n) prefetch_gather(k + kGatherAhead);
         for (std::int32_t e = pairs_.offset[k]; e < pairs_.offset[k + 1]; ++e) {
           const std::int32_t p = pairs_.incident[e];
           const bool first = pairs_.i[p] == k;
@@ -794,6 +797,31 @@ class Engine {
       out[c] = std::bit_cast<double>(std::bit_cast<std::uint64_t>(v[c]) ^ mask);
     }
     return out;
+  }
+  /// Above this many grains the step's data (~1 KB per grain) is far beyond the L2 cache, and
+  /// the pair loop's and the gather's reads of the partner grain's data (random within a few
+  /// thousand grains) miss it: those loops then prefetch a few iterations ahead. A hint only:
+  /// the same values are computed either way; below it the prefetches would cost more than
+  /// they save (docs/PERFORMANCE.md, fourth round).
+  static constexpr std::int64_t kPrefetchMinGrains = 20000;
+  static constexpr std::int64_t kPairAhead = 32, kGatherAhead = 8;
+  /// The second grain's data that pair p's bounding-sphere test and PW will read.
+  [[gnu::always_inline]] void prefetch_pair(std::int64_t p) const {
+    const std::int32_t b = pairs_.j[p];
+    __builtin_prefetch(&g_.x[b]);
+    __builtin_prefetch(&os_[b]);
+    __builtin_prefetch(&pair_shapes_.radius[b]);
+    __builtin_prefetch(&motion_[b]);
+  }
+  /// The incident pairs' loads that grain k's gather will read.
+  [[gnu::always_inline]] void prefetch_gather(std::int64_t k) const {
+    for (std::int32_t e = pairs_.offset[k]; e < pairs_.offset[k + 1]; ++e) {
+      const std::int32_t p = pairs_.incident[e];
+      __builtin_prefetch(&pairs_.i[p]);
+      __builtin_prefetch(&pair_force_[p]);
+      __builtin_prefetch(&pair_torque_a_[p]);
+      __builtin_prefetch(&pair_torque_b_[p]);
+    }
   }
   /// The pair loop's PW settings: the defaults, plus the exit for pairs proven apart.
   static constexpr PWSettings kPairLoopPW{.exit_when_separated = true};
