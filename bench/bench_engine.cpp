@@ -109,7 +109,8 @@ void settle(QuiescentEngine& e, double hold, double t_max, const char* label) {
 const Grains& settled_bed() {
   static Grains bed = [] {
     const Config c = bed_config();
-    const fs::path file = g_cache_dir / "bed1000_alpha0.5_eta1.csv";
+    // The name changes with the setup that makes the bed (v2: the fill numbered bottom up).
+    const fs::path file = g_cache_dir / "bed1000_alpha0.5_eta1_v2.csv";
     if (fs::exists(file)) return read_particles_csv(file, c.particles.density);
     std::fprintf(stderr, "bench_engine: making the settled bed (once) -> %s\n", file.c_str());
     Grains g = make_initial_state(c);

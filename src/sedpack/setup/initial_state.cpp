@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <numeric>
 
 #include "sedpack/contact/perram_wertheim.hpp"
 #include "sedpack/io/particles_csv.hpp"
@@ -186,9 +187,23 @@ Grains make_initial_state(const Config& cfg) {
   const double z_lo = base_top + shape.b;
   const double z_hi = cfg.domain.height - shape.b;
   g.reserve(g.size() + static_cast<std::size_t>(cfg.particles.count));
+  const std::size_t n_base = g.size();
   add_random_fill(g, placer, cfg.particles.count, shape, cfg.particles.density, box, z_lo, z_hi,
                   rng);
+  number_bottom_up(g, n_base);
   return g;
+}
+
+void number_bottom_up(Grains& g, std::size_t first) {
+  std::vector<std::size_t> order(g.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin() + static_cast<std::ptrdiff_t>(first), order.end(),
+            [&g](std::size_t a, std::size_t b) {
+              const double za = g.x[a].z(), zb = g.x[b].z();
+              return za < zb || (za == zb && a < b);
+            });
+  g.permute(order);
+  for (std::size_t k = first; k < g.size(); ++k) g.id[k] = static_cast<std::int64_t>(k);
 }
 
 }  // namespace sedpack

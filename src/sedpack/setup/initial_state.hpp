@@ -60,8 +60,20 @@ BaseLayerInfo add_base_layer(Grains& g, SequentialPlacer& placer, const Spheroid
 void add_random_fill(Grains& g, SequentialPlacer& placer, std::int64_t count, const Spheroid& shape,
                      double density, const PeriodicXY& box, double z_lo, double z_hi, Rng& rng);
 
+/// Renumbers grains first .. size() - 1 from the bottom up (increasing centre height, ties by
+/// index) and sets their ids to their new indices. Why: the engine's threads each take a
+/// contiguous range of grains (and of the pairs, which follow the grains), so with grains
+/// numbered by height each thread holds a layer of the column and almost every contact has both
+/// grains on the same thread; numbered in the random order of placement, half the contacts
+/// straddle the two threads, whose caches then trade those grains' data every step (measured on
+/// the settled bed: 1.62x on two threads in placement order, 1.85x bottom-up; docs/PERFORMANCE.md,
+/// fourth round). Grains that touch are also close in memory.
+void number_bottom_up(Grains& g, std::size_t first);
+
 /// The whole initial state of a run from its config: base layer (or none) and random fill, or the
-/// CSV named by particles.initial (which then holds every grain, fixed ones too).
+/// CSV named by particles.initial (which then holds every grain, fixed ones too, in the file's
+/// order). The fill is numbered bottom up (number_bottom_up) after the base layer, whose grains
+/// keep their placement order.
 Grains make_initial_state(const Config& cfg);
 
 }  // namespace sedpack

@@ -54,6 +54,27 @@ struct Grains {
       angmom[k] = inertia[k].cwiseProduct(q[k].conjugate() * w[k]);
     }
   }
+  /// Reorders the grains: grain m of the result is grain order[m] of this (order is a
+  /// permutation of 0 .. size() - 1); ids move with their grains.
+  void permute(const std::vector<std::size_t>& order) {
+    const auto apply = [&order](auto& a) {
+      auto out = a;
+      for (std::size_t m = 0; m < order.size(); ++m) out[m] = a[order[m]];
+      a = std::move(out);
+    };
+    apply(x);
+    apply(q);
+    apply(v);
+    apply(w);
+    apply(angmom);
+    apply(force);
+    apply(torque);
+    apply(shape);
+    apply(mass);
+    apply(inertia);
+    apply(fixed);
+    apply(id);
+  }
   void reserve(std::size_t n) {
     x.reserve(n);
     q.reserve(n);
