@@ -99,6 +99,44 @@ TEST(RandomFill, NonOverlappingInsideTheColumnAndReproducibleFromTheSeed) {
   EXPECT_EQ(mobile, 200);
 }
 
+TEST(RandomFill, FillIsNumberedBottomUpAfterTheBaseLayerWhichKeepsItsOrder) {
+  Config c;
+  c.domain.width = 0.03;
+  c.domain.height = 0.1;
+  c.domain.base = BaseKind::RandomLayer;
+  c.particles.count = 150;
+  c.particles.aspect_ratio = 0.5;
+  const Grains g = make_initial_state(c);
+  std::size_t n_base = 0;
+  while (n_base < g.size() && g.fixed[n_base]) ++n_base;
+  ASSERT_GT(n_base, 10u);
+  ASSERT_EQ(g.size(), n_base + 150);
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    EXPECT_EQ(g.id[k], static_cast<std::int64_t>(k));
+    if (k > n_base) {
+      EXPECT_LE(g.x[k - 1].z(), g.x[k].z()) << "grain " << k;
+    }
+    if (k >= n_base) {
+      EXPECT_FALSE(g.fixed[k]);
+    }
+  }
+  // number_bottom_up is a permutation: every grain, with all its properties, is still there.
+  Grains shuffled = g;
+  std::vector<std::size_t> order(g.size());
+  for (std::size_t k = 0; k < g.size(); ++k)
+    order[k] = (k < n_base) ? k : g.size() - 1 - (k - n_base);
+  shuffled.permute(order);  // the fill top down
+  EXPECT_GT(shuffled.x[n_base].z(), shuffled.x.back().z());
+  number_bottom_up(shuffled, n_base);
+  EXPECT_EQ(shuffled.x, g.x);
+  EXPECT_EQ(shuffled.id, g.id);
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    EXPECT_EQ(shuffled.q[k].coeffs(), g.q[k].coeffs());
+    EXPECT_EQ(shuffled.fixed[k], g.fixed[k]);
+    EXPECT_EQ(shuffled.mass[k], g.mass[k]);
+  }
+}
+
 TEST(RandomFill, OverfullColumnIsRefusedWithTheKeysNamed) {
   Config c;
   c.domain.width = 0.02;
