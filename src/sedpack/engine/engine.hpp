@@ -144,6 +144,10 @@ class Engine {
     beta_.assign(n, 0.0);
     u_fluid_.assign(n, Vec3::Zero());
     floor_spring_.assign(n, Vec3::Zero());
+    floor_law_.resize(n);
+    floor_reach_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) floor_reach_[k] = 2.0 * g_.shape[k].b;
+    for (std::size_t k = 0; k < n; ++k) floor_law_[k] = law_.pair_constants(g_.mass[k]);
     floor_active_.assign(n, 0);
     motion_.assign(n, 0.0);
     update_angular_velocity();
@@ -169,6 +173,7 @@ class Engine {
   }
   /// After the state was replaced (checkpoint load): recompute derived data and forces.
   void invalidate() {
+    kick_vf_h_ = -1.0;
     update_angular_velocity();
     forces_valid_ = false;
   }
@@ -205,7 +210,9 @@ class Engine {
     std::uint8_t valid = forces_valid_ ? 1 : 0;
     ar(valid);
     forces_valid_ = valid != 0;
+    kick_vf_h_ = -1.0;
     pairs_.build_incidence(g_.size());
+    update_pair_constants();
     refresh_motion();
     pair_force_.resize(pairs_.size());
     pair_torque_a_.resize(pairs_.size());
@@ -340,6 +347,7 @@ class Engine {
       pairs_.rebuild(g_, s_.box, pair_shapes_, s_.skin);
       slots_dirty_ = true;
       motion_.assign(g_.size(), 0.0);  // x = x_ref and u = u_ref now
+      update_pair_constants();
     }
     const std::size_t np = pairs_.size();
     pair_force_.resize(np);
@@ -351,6 +359,16 @@ class Engine {
     pair_overlap_.resize(np);
     floor_fn_.resize(g_.size());
     floor_ft_.resize(g_.size());
+  }
+
+  /// The law's constants of every listed pair (after a build or a load), from the pair's
+  /// effective mass 1 / (1/m_a + 1/m_b).
+  void update_pair_constants() {
+    pair_law_.resize(pairs_.size());
+    for (std::size_t p = 0; p < pairs_.size(); ++p) {
+      const auto a = pairs_.i[p], b = pairs_.j[p];
+      pair_law_[p] = law_.pair_constants(1.0 / (inv_mass_[a] + inv_mass_[b]));
+    }
   }
 
   /// os_[k] for the current state of grain k, its long axis u given. Shape scalars cached at
@@ -369,6 +387,7 @@ class Engine {
     const auto np = static_cast<std::int64_t>(pairs_.size());
     const double dt = s_.dt;
     double t0 = clock();
+    kick_vf_h_ = -1.0;  // beta_ changes
     fluid_.begin_step(g_, dt);
     double overlap_max = 0.0;  // the largest pair_overlap_ (a max is exact: any order, same bits)
     const bool prefetch = n >= kPrefetchMinGrains;
@@ -444,9 +463,8 @@ class Engine {
           const Vec3 ra = tc.point - g_.x[a];
           const Vec3 rb = tc.point - tc.cb;
           const Vec3 vrel = (g_.v[b] + g_.w[b].cross(rb)) - (g_.v[a] + g_.w[a].cross(ra));
-          const double meff = 1.0 / (inv_mass_[a] + inv_mass_[b]);
           const ContactForce cf =
-              law_.evaluate(tc.normal, tc.overlap, vrel, meff, dt, pairs_.spring[p]);
+              law_.evaluate(tc.normal, tc.overlap, vrel, pair_law_[p], dt, pairs_.spring[p]);
           pair_active_[p] = 1;
           pair_force_[p] = cf.on_b;
           pair_torque_a_[p] = ra.cross(-cf.on_b);
@@ -499,12 +517,15 @@ class Engine {
           F += negate_if(pair_force_[p], first);
           T += first ? pair_torque_a_[p] : pair_torque_b_[p];
         }
-        const FloorContact fc = floor_contact(os_[k], s_.floor_z);
+        // A grain whose centre is 2b or more above the floor cannot touch it (its lowest point
+        // is at most b below the centre): no need to solve for its lowest point.
+        FloorContact fc;  // not touching
+        if (g_.x[k].z() - s_.floor_z < floor_reach_[k]) fc = floor_contact(os_[k], s_.floor_z);
         if (fc.touching) {
           const Vec3 r = fc.point - g_.x[k];
           const Vec3 vrel = -(g_.v[k] + g_.w[k].cross(r));  // floor relative to grain
           const ContactForce cf =
-              law_.evaluate(-Vec3::UnitZ(), fc.overlap, vrel, g_.mass[k], dt, floor_spring_[k]);
+              law_.evaluate(-Vec3::UnitZ(), fc.overlap, vrel, floor_law_[k], dt, floor_spring_[k]);
           F -= cf.on_b;
           T += r.cross(-cf.on_b);
           floor_active_[k] = 1;
@@ -554,6 +575,7 @@ class Engine {
     const std::size_t n = g_.size();
     kick_rate_.resize(n);
     kick_hf_.resize(n);
+    kick_vf_.resize(n);
     for (std::size_t k = 0; k < n; ++k) {
       for (int c = 0; c < 3; ++c) {
         const double rate = gamma_[k] / g_.inertia[k][c];
@@ -567,12 +589,22 @@ class Engine {
   /// Exact kick over h of mobile grain k for m dv/dt = F + beta (u - v), beta frozen (and
   /// likewise for rotation). Needs ensure_kick_factors(h). kStoreW = false skips the angular
   /// velocity, for the first kick, whose drift overwrites it without reading it.
+  /// cached_vf: kick_vf_[k] holds h (1/m) (1 - e^-x)/x for this h and the current beta_ (the
+  /// second kick of a step stores it; the next step's first kick, same h and same beta, reads
+  /// it: one expm1 per grain and step instead of two, the same bits).
   template <bool kStoreW = true>
-  void kick_grain(std::int64_t k, double h) {
+  void kick_grain(std::int64_t k, double h, bool cached_vf) {
     const double im = inv_mass_[k];
     const double b = beta_[k];
     const Vec3 F = f_ext_[k] + b * (u_fluid_[k] - g_.v[k]);
-    g_.v[k] += (h * im * relax_factor(b * h * im)) * F;
+    double vf;
+    if (cached_vf) {
+      vf = kick_vf_[k];
+    } else {
+      vf = h * im * relax_factor(b * h * im);
+      kick_vf_[k] = vf;
+    }
+    g_.v[k] += vf * F;
     // Rotation, body frame: dL_c/dt = tau_c - gamma L_c / I_c.
     const Vec3 tb = rotate_inverse(g_.q[k], t_ext_[k]);
     Vec3& L = g_.angmom[k];
@@ -599,9 +631,10 @@ class Engine {
         g_.torque[k].setZero();
         continue;
       }
-      kick_grain(k, h);
+      kick_grain(k, h, false);
       store_net_force(k);
     }
+    kick_vf_h_ = h;  // valid until beta_ changes (compute_forces) or the state is replaced
   }
 
   /// Rotation of the free rotor about body axis c by angle omega_c * h, with the body-frame
@@ -700,10 +733,11 @@ class Engine {
     const bool have_ref = pairs_.x_ref.size() == g_.size() && pairs_.u_ref.size() == g_.size();
     const double skin = s_.skin;
     int bad = 0, moved = have_ref ? 0 : 1;
+    const bool cached_vf = kick_vf_h_ == hk;
 #pragma omp parallel for schedule(static) reduction(| : bad, moved) if (parallel_)
     for (std::int64_t k = 0; k < n; ++k) {
       if (!g_.fixed[k]) {
-        kick_grain<false>(k, hk);  // drift_grain sets w
+        kick_grain<false>(k, hk, cached_vf);  // drift_grain sets w
         if (!drift_grain(k, hd)) bad = 1;
       }
       const Vec3 u = long_axis(g_.q[k]);
@@ -851,6 +885,8 @@ class Engine {
   std::vector<double> volume_;
   double kick_h_ = -1.0;                   ///< h of the cached kick factors
   std::vector<Vec3> kick_rate_, kick_hf_;  ///< gamma / I_c and h (1 - e^-x)/x, per grain
+  std::vector<double> kick_vf_;  ///< the translational kick factor (kick_grain), per grain
+  double kick_vf_h_ = -1.0;      ///< the h kick_vf_ holds, -1 when it is stale
   // per-step work arrays (sized once; no allocation per step)
   std::vector<OrientedSpheroid> os_;
   std::vector<Vec3> f_ext_, t_ext_, u_fluid_;
@@ -859,6 +895,9 @@ class Engine {
   std::vector<Vec3> pair_force_, pair_torque_a_, pair_torque_b_;
   std::vector<std::uint8_t> pair_active_;
   std::vector<double> pair_fn_, pair_ft_, pair_overlap_;
+  std::vector<typename Law::PairConstants> pair_law_;   ///< per pair, from its effective mass
+  std::vector<typename Law::PairConstants> floor_law_;  ///< per grain, effective mass = its mass
+  std::vector<double> floor_reach_;  ///< 2 b: a centre this high above the floor is off it [m]
   std::vector<Vec3> floor_spring_;
   std::vector<std::uint8_t> floor_active_;
   std::vector<double> floor_fn_, floor_ft_;

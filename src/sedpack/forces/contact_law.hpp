@@ -20,12 +20,17 @@ struct ContactForce {
 };
 
 /// A contact law: given the unit normal n (A to B), the overlap, the velocity of B relative to A
-/// at the contact point, the effective mass and the step, returns the force and advances the
-/// tangential spring held in the pair's history.
+/// at the contact point, the pair's constants and the step, returns the force and advances the
+/// tangential spring held in the pair's history. The pair's constants (L::PairConstants, from
+/// its effective mass m* = 1 / (1/m_A + 1/m_B) by law.pair_constants) are whatever the law
+/// derives from m* alone: the engine computes them once per pair-list build, not per contact
+/// per step.
 template <class L>
 concept ContactLaw = requires(const L law, const Vec3& n, double overlap, const Vec3& vrel,
-                              double meff, double dt, Vec3& spring) {
-  { law.evaluate(n, overlap, vrel, meff, dt, spring) } -> std::same_as<ContactForce>;
+                              double meff, const typename L::PairConstants& pc, double dt,
+                              Vec3& spring) {
+  { law.pair_constants(meff) } -> std::same_as<typename L::PairConstants>;
+  { law.evaluate(n, overlap, vrel, pc, dt, spring) } -> std::same_as<ContactForce>;
 };
 
 /// Linear spring-dashpot normal force (paper eq. 1) with a Cundall-Strack tangential spring and
@@ -46,12 +51,27 @@ struct LinearSpringDashpot {
     return {kn, kt_ratio * kn, mu, -le / std::sqrt(kPi * kPi + le * le)};
   }
 
+  /// The dashpot coefficients of a pair of effective mass m* [kg]: C_n and C_t [N s/m].
+  struct PairConstants {
+    double cn = 0.0, ct = 0.0;
+  };
+  [[nodiscard]] PairConstants pair_constants(double meff) const {
+    return {2.0 * zeta * std::sqrt(meff * kn), 2.0 * zeta * std::sqrt(meff * kt)};
+  }
+
+  /// The same for effective mass m* (pair_constants(m*) taken on the spot).
+  [[nodiscard]] ContactForce evaluate(const Vec3& n, double overlap, const Vec3& vrel, double meff,
+                                      double dt, Vec3& spring) const {
+    return evaluate(n, overlap, vrel, pair_constants(meff), dt, spring);
+  }
+
   [[nodiscard]] [[gnu::always_inline]] ContactForce evaluate(const Vec3& n, double overlap,
-                                                             const Vec3& vrel, double meff,
-                                                             double dt, Vec3& spring) const {
+                                                             const Vec3& vrel,
+                                                             const PairConstants& pc, double dt,
+                                                             Vec3& spring) const {
     ContactForce out;
     const double vn_sep = vrel.dot(n);  // > 0 when separating
-    const double cn = 2.0 * zeta * std::sqrt(meff * kn);
+    const double cn = pc.cn;
     out.fn = std::max(kn * overlap - cn * vn_sep, 0.0);
     const Vec3 vt = vrel - vn_sep * n;
     // Rotate the spring onto the current tangent plane, keeping its length.
@@ -65,7 +85,7 @@ struct LinearSpringDashpot {
     Vec3 ft = Vec3::Zero();
     out.ft = 0.0;
     if (kt > 0.0) {
-      const double ct = 2.0 * zeta * std::sqrt(meff * kt);
+      const double ct = pc.ct;
       ft = -(kt * spring + ct * vt);
       const double cap = mu * out.fn;
       const double mag = ft.norm();
