@@ -10,6 +10,7 @@
 
 #include "sedpack/contact/periodic.hpp"
 #include "sedpack/contact/perram_wertheim.hpp"
+#include "sedpack/contact/perram_wertheim_x2.hpp"
 #include "sedpack/neighbor/pair_list.hpp"
 #include "support/random_draws.hpp"
 
@@ -145,6 +146,69 @@ TEST(FastPerramWertheim, SeparationExitNeverRejectsTouchingPairsAndIsOtherwiseBi
 }
 
 }  // namespace
+
+// The two-lane solver gives, for every lane it finishes, the scalar solver's result bit for bit
+// (the engine's settings: exit_when_separated), and finishes the common cases: warm starts
+// from a configuration a tiny step earlier (one Newton iteration, touching or not), pairs proven
+// apart at the first iterate. Cold starts and warm starts from far away fall back.
+TEST(FastPerramWertheim, TwoLaneSolveIsTheScalarSolveBitForBit) {
+  std::mt19937_64 rng(64);
+  PWSettings engine_settings;
+  engine_settings.exit_when_separated = true;
+  const double alphas[] = {0.3, 0.5, 0.6, 1.0};
+  const double rv = 2e-3;
+  const int n = 100000;
+  std::int64_t done = 0, done_touching = 0, done_apart = 0, cold_done = 0;
+  OrientedSpheroid As[2], Bs[2];
+  double guesses[2];
+  for (int i = 0; i < n; ++i) {
+    const Spheroid sA = Spheroid::from_equivalent_radius(rv, alphas[i % 4]);
+    const Spheroid sB = Spheroid::from_equivalent_radius(rv, alphas[(i / 4) % 4]);
+    const Vec3 uA = random_unit(rng), uB = random_unit(rng), e = random_unit(rng);
+    const Vec3 cA = 1e-2 * Vec3(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, 0, 1));
+    const OrientedSpheroid A0(sA, cA, uA), B0(sB, cA + e, uB);
+    const double tc = 1.0 / std::sqrt(perram_wertheim(A0, B0).F);
+    const double t = tc * std::uniform_real_distribution<double>(0.9, 1.2)(rng);
+    const OrientedSpheroid A(sA, cA, uA), B(sB, cA + t * e, uB);
+    // Warm start from the pair a step earlier: a tiny step (the engine's case), a large one, or
+    // a cold start.
+    const int kind = i % 8;
+    const double move = kind < 5 ? 1e-9 : 1e-3;
+    const Quat qB(Eigen::AngleAxisd(move, random_unit(rng)));
+    const OrientedSpheroid Bp(sB, B.c + move * sA.a * random_unit(rng), qB * uB);
+    const double guess = kind == 7 ? -1.0 : perram_wertheim(A, Bp).lambda;
+    As[i % 2] = A;
+    Bs[i % 2] = B;
+    guesses[i % 2] = guess;
+    if (i % 2 == 0) continue;
+    const PWPair two = perram_wertheim_x2(As[0], Bs[0], guesses[0], As[1], Bs[1], guesses[1]);
+    for (int l = 0; l < 2; ++l) {
+      if (!two.done[l]) continue;
+      ++done;
+      const PWContact ref = perram_wertheim(As[l], Bs[l], guesses[l], engine_settings);
+      const PWContact& got = two.c[l];
+      ASSERT_EQ(got.touching, ref.touching) << "pair " << i - 1 + l;
+      EXPECT_TRUE(same_bits(got.F, ref.F)) << "pair " << i - 1 + l;
+      EXPECT_TRUE(same_bits(got.lambda, ref.lambda)) << "pair " << i - 1 + l;
+      EXPECT_TRUE(same_bits(got.overlap, ref.overlap)) << "pair " << i - 1 + l;
+      EXPECT_TRUE(same_bits(got.normal, ref.normal)) << "pair " << i - 1 + l;
+      EXPECT_TRUE(same_bits(got.point, ref.point)) << "pair " << i - 1 + l;
+      EXPECT_TRUE(same_bits(got.pw_point, ref.pw_point)) << "pair " << i - 1 + l;
+      EXPECT_EQ(got.iterations, ref.iterations) << "pair " << i - 1 + l;
+      EXPECT_EQ(got.bisections, 0);
+      done_touching += ref.touching;
+      done_apart += !ref.touching;
+      cold_done += guesses[l] <= 0.0;
+    }
+  }
+  std::printf("[ info ] two-lane solver finished %lld of %d pairs (%lld touching, %lld apart)\n",
+              static_cast<long long>(done), n, static_cast<long long>(done_touching),
+              static_cast<long long>(done_apart));
+  EXPECT_EQ(cold_done, 0);  // cold starts always fall back
+  EXPECT_GT(done, n / 2);   // the tiny-step warm starts (5/8 of the pairs) and more
+  EXPECT_GT(done_touching, n / 10);
+  EXPECT_GT(done_apart, n / 10);
+}
 
 TEST(FastPairLoop, SeparationCertificateNeverAdmitsAContact) {
   // The pair loop skips PW for a pair while its two grains' motions (grain_motion's body bound)

@@ -27,6 +27,7 @@
 #include "sedpack/contact/floor.hpp"
 #include "sedpack/contact/periodic.hpp"
 #include "sedpack/contact/perram_wertheim.hpp"
+#include "sedpack/contact/perram_wertheim_x2.hpp"
 #include "sedpack/engine/archive.hpp"
 #include "sedpack/fluid/fluid_model.hpp"
 #include "sedpack/forces/contact_law.hpp"
@@ -443,18 +444,44 @@ class Engine {
         };
         Touch touch[kPairBlock];
         int nt = 0;
-        for (int m = 0; m < nc; ++m) {
-          const std::int32_t p = cand[m];
-          const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
-          OrientedSpheroid B = os_[b];
-          B.c = g_.x[a] + cand_d[m];
-          // Pairs proven apart stop early (kPairLoopPW): the 40 % of PW solves in a settled bed
-          // that end not touching cost one iteration instead of two or three.
-          const PWContact pw = perram_wertheim(os_[a], B, pairs_.lambda[p], kPairLoopPW);
+        // Pairs proven apart stop early (kPairLoopPW): the 40 % of PW solves in a settled bed
+        // that end not touching cost one iteration instead of two or three.
+        const auto record = [&](std::int32_t p, std::int32_t a, std::int32_t b, const PWContact& pw,
+                                const Vec3& cb) {
           pairs_.lambda[p] = pw.lambda;
           pairs_.gap[p] = certified_gap(pw, a, b);
-          touch[nt] = {p, pw.normal, pw.point, B.c, pw.overlap};
+          touch[nt] = {p, pw.normal, pw.point, cb, pw.overlap};
           nt += pw.touching ? 1 : 0;
+        };
+        // Two candidates at a time through the two-lane solver (perram_wertheim_x2.hpp: the
+        // scalar solver's result bit for bit, for the one-iteration warm starts that are almost
+        // all of a settled bed's solves); a lane it does not finish, and an odd last candidate,
+        // take the scalar solver.
+        int mc = 0;
+        for (; mc + 1 < nc; mc += 2) {
+          const std::int32_t pair0 = cand[mc], pair1 = cand[mc + 1];
+          const std::int32_t a0 = pairs_.i[pair0], b0 = pairs_.j[pair0];
+          const std::int32_t a1 = pairs_.i[pair1], b1 = pairs_.j[pair1];
+          OrientedSpheroid B0 = os_[b0], B1 = os_[b1];
+          B0.c = g_.x[a0] + cand_d[mc];
+          B1.c = g_.x[a1] + cand_d[mc + 1];
+          const PWPair two = perram_wertheim_x2(os_[a0], B0, pairs_.lambda[pair0], os_[a1], B1,
+                                                pairs_.lambda[pair1]);
+          record(pair0, a0, b0,
+                 two.done[0] ? two.c[0]
+                             : perram_wertheim(os_[a0], B0, pairs_.lambda[pair0], kPairLoopPW),
+                 B0.c);
+          record(pair1, a1, b1,
+                 two.done[1] ? two.c[1]
+                             : perram_wertheim(os_[a1], B1, pairs_.lambda[pair1], kPairLoopPW),
+                 B1.c);
+        }
+        if (mc < nc) {
+          const std::int32_t p = cand[mc];
+          const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
+          OrientedSpheroid B = os_[b];
+          B.c = g_.x[a] + cand_d[mc];
+          record(p, a, b, perram_wertheim(os_[a], B, pairs_.lambda[p], kPairLoopPW), B.c);
         }
         for (int m = 0; m < nt; ++m) {
           const Touch& tc = touch[m];
