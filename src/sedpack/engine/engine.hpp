@@ -240,10 +240,9 @@ class Engine {
     ++steps_;
     prepare_pairs(stale);
     t0 = lap(Phase::Neighbour, t0);
-    compute_forces<true>();  // the shapes were set by kick_drift
-    t0 = clock();
-    kick_store(0.5 * dt);  // the second kick and store_net_forces, fused likewise
-    lap(Phase::Integrate, t0);
+    // The shapes were set by kick_drift; the second kick and store_net_forces run in the same
+    // parallel region as the forces.
+    compute_forces<true, true>(0.5 * dt);
   }
 
   /// Evaluates forces for the current state without moving (for a fresh or loaded state).
@@ -382,8 +381,11 @@ class Engine {
   }
 
   /// Forces of the current state; kShapesSet: os_ is already up to date (kick_drift sets it).
-  template <bool kShapesSet = false>
-  [[gnu::flatten]] void compute_forces() {
+  /// kKick: then the kick over kick_h and the net forces too (kick_store's loop, in the same
+  /// parallel region: one fork/join less per step), unless the overlap ran away.
+  template <bool kShapesSet = false, bool kKick = false>
+  [[gnu::flatten]] void compute_forces(double kick_h = 0.0) {
+    if constexpr (kKick) ensure_kick_factors(kick_h);
     const auto n = static_cast<std::int64_t>(g_.size());
     const auto np = static_cast<std::int64_t>(pairs_.size());
     const double dt = s_.dt;
@@ -582,6 +584,15 @@ class Engine {
         t_ext_[k] = T;
       }
       lap_in_region(Phase::Gather, t0);
+      if constexpr (kKick) {
+        // overlap_max, the pair loop's reduction, is complete for every thread since that
+        // loop's barrier. A runaway overlap stops the run with the state before the kick.
+        if (overlap_max <= s_.max_overlap_ratio) {
+#pragma omp for schedule(static)
+          for (std::int64_t k = 0; k < n; ++k) kick_store_grain(k, kick_h);
+        }
+        lap_in_region(Phase::Integrate, t0);
+      }
     }
     // Maximum overlap: the pair loop's max reduction over the pairs in contact (the others hold
     // 0, the reduction's start), the same value as a pass over all pairs.
@@ -592,6 +603,7 @@ class Engine {
       report_runaway();
     }
     forces_valid_ = true;
+    if constexpr (kKick) kick_vf_h_ = kick_h;  // stored by the kick (kick_grain)
   }
 
   /// The rotational drag factors of a kick over h: rate_c = gamma / I_c and h (1 - e^-x) / x with
@@ -647,21 +659,15 @@ class Engine {
     if constexpr (kStoreW) g_.w[k] = rotate(g_.q[k], L.cwiseQuotient(g_.inertia[k]));
   }
 
-  /// kick(h) and store_net_forces() in one pass.
-  [[gnu::flatten]] void kick_store(double h) {
-    ensure_kick_factors(h);
-    const auto n = static_cast<std::int64_t>(g_.size());
-#pragma omp parallel for schedule(static) if (parallel_)
-    for (std::int64_t k = 0; k < n; ++k) {
-      if (g_.fixed[k]) {
-        g_.force[k].setZero();
-        g_.torque[k].setZero();
-        continue;
-      }
-      kick_grain(k, h, false);
-      store_net_force(k);
+  /// kick(h) and store_net_force of grain k (the loop after the gather in compute_forces).
+  [[gnu::always_inline]] void kick_store_grain(std::int64_t k, double h) {
+    if (g_.fixed[k]) {
+      g_.force[k].setZero();
+      g_.torque[k].setZero();
+      return;
     }
-    kick_vf_h_ = h;  // valid until beta_ changes (compute_forces) or the state is replaced
+    kick_grain(k, h, false);
+    store_net_force(k);
   }
 
   /// Rotation of the free rotor about body axis c by angle omega_c * h, with the body-frame
