@@ -522,7 +522,11 @@ class Engine {
       }
       lap_in_region(Phase::PairLoop, t0);
       // ---- per-grain gather in fixed pair order, floor, body and fluid forces ----
-#pragma omp for schedule(static)
+      // No barrier after it: the kick below reads only what the gather wrote for the same
+      // grain, and two static-schedule loops over the same n in one region give each thread the
+      // same grains (OpenMP guarantees it), so every grain is kicked by the thread that gathered
+      // it. (Without the kick, the region's end is the barrier.)
+#pragma omp for schedule(static) nowait
       for (std::int64_t k = 0; k < n; ++k) {
         floor_active_[k] = 0;
         floor_fn_[k] = 0.0;
