@@ -21,6 +21,14 @@ namespace {
 using sedpack::testing::random_unit;
 using sedpack::testing::uniform;
 
+/// The engine pair loop's PW settings (Engine::kPairLoopPW): the defaults and the early exit.
+PWSettings pair_loop_settings() {
+  PWSettings s;
+  s.exit_when_separated = true;
+  return s;
+}
+constexpr double kAlphas[] = {0.3, 0.5, 0.6, 1.0};
+
 bool same_bits(double a, double b) {
   return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
 }
@@ -98,9 +106,8 @@ TEST(FastMinimumImage, EqualsReferenceBitForBitAwayFromTies) {
 // not stop early gets the reference's result bit for bit (lambda, F, overlap, normal, point).
 TEST(FastPerramWertheim, SeparationExitNeverRejectsTouchingPairsAndIsOtherwiseBitwise) {
   std::mt19937_64 rng(63);
-  PWSettings fast_settings;
-  fast_settings.exit_when_separated = true;
-  const double alphas[] = {0.3, 0.5, 0.6, 1.0};
+  const PWSettings fast_settings = pair_loop_settings();
+  const auto& alphas = kAlphas;
   const double rv = 2e-3;
   std::int64_t exits = 0, touching = 0, apart_full = 0;
   const int n = 200000;
@@ -153,9 +160,8 @@ TEST(FastPerramWertheim, SeparationExitNeverRejectsTouchingPairsAndIsOtherwiseBi
 // apart at the first iterate. Cold starts and warm starts from far away fall back.
 TEST(FastPerramWertheim, TwoLaneSolveIsTheScalarSolveBitForBit) {
   std::mt19937_64 rng(64);
-  PWSettings engine_settings;
-  engine_settings.exit_when_separated = true;
-  const double alphas[] = {0.3, 0.5, 0.6, 1.0};
+  const PWSettings engine_settings = pair_loop_settings();
+  const auto& alphas = kAlphas;
   const double rv = 2e-3;
   const int n = 100000;
   std::int64_t done = 0, done_touching = 0, done_apart = 0, cold_done = 0;
