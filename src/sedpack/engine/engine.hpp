@@ -231,6 +231,12 @@ class Engine {
       prepare_pairs();
       compute_forces();
     }
+    if constexpr (kFusedStep) {
+      // The whole step in one parallel region while the list stays fresh (compute_forces).
+      prepare_pairs(false);  // sizes only
+      compute_forces<true, true, true>(0.5 * dt, dt);
+      return;
+    }
     double t0 = clock();
     // The first kick, the drift and the pair-list staleness test in one pass over the grains
     // (one parallel region instead of three; per grain the same operations in the same order).
@@ -383,219 +389,249 @@ class Engine {
   /// Forces of the current state; kShapesSet: os_ is already up to date (kick_drift sets it).
   /// kKick: then the kick over kick_h and the net forces too (kick_store's loop, in the same
   /// parallel region: one fork/join less per step), unless the overlap ran away.
-  template <bool kShapesSet = false, bool kKick = false>
-  [[gnu::flatten]] void compute_forces(double kick_h = 0.0) {
+  /// kDrift (kFusedStep only): first the first kick over kick_h and the drift over drift_h
+  /// (kick_drift's loop), in the same region; when that makes the list stale (or the state
+  /// non-finite) the region ends there, and the list is rebuilt and the forces computed after.
+  template <bool kShapesSet = false, bool kKick = false, bool kDrift = false>
+  [[gnu::flatten]] void compute_forces(double kick_h = 0.0, double drift_h = 0.0) {
+    static_assert(!kDrift || (kFusedStep && kShapesSet && kKick));
     if constexpr (kKick) ensure_kick_factors(kick_h);
     const auto n = static_cast<std::int64_t>(g_.size());
-    const auto np = static_cast<std::int64_t>(pairs_.size());
     const double dt = s_.dt;
     double t0 = clock();
-    kick_vf_h_ = -1.0;  // beta_ changes
-    fluid_.begin_step(g_, dt);
+    int bad = 0, moved = 0;
+    const bool have_ref = pairs_.x_ref.size() == g_.size() && pairs_.u_ref.size() == g_.size();
+    const bool cached_vf = kick_vf_h_ == kick_h;
+    if constexpr (kDrift) moved = have_ref ? 0 : 1;
+    kick_vf_h_ = -1.0;          // beta_ changes
+    fluid_.begin_step(g_, dt);  // (a no-op when kDrift)
+    const auto np = static_cast<std::int64_t>(pairs_.size());
     double overlap_max = 0.0;  // the largest pair_overlap_ (a max is exact: any order, same bits)
     const bool prefetch = n >= kPrefetchMinGrains;
 #pragma omp parallel if (parallel_)
     {
-      const MinimumImage image = image_;  // a local copy: the pair loop's stores cannot alias it
-      const bool slots_dirty = slots_dirty_;
-      if constexpr (!kShapesSet) {
-#pragma omp for schedule(static)
-        for (std::int64_t k = 0; k < n; ++k) set_shape(k, long_axis(g_.q[k]));
-        lap_in_region(Phase::Shapes, t0);
-      }
-      // ---- pair loop: bounding spheres, then the narrow phase (PW) ----
-      // (The mid phase, bounding capsules, is in the pair-list rebuild: neighbor/pair_list.hpp.)
-      // In blocks of kPairBlock pairs, one phase at a time: the bounding-sphere test over the
-      // block's pairs lists the survivors, PW runs over those and lists the touching ones, the
-      // contact law runs over these. Each pair gets exactly the operations of a pair-by-pair loop
-      // (results are per pair, so the same bits); the pass/fail branches that a pair-by-pair loop
-      // mispredicts for about a third of the pairs become loop counts.
-      const std::int64_t nblocks = (np + kPairBlock - 1) / kPairBlock;
-#pragma omp for schedule(static) reduction(max : overlap_max)
-      for (std::int64_t blk = 0; blk < nblocks; ++blk) {
-        const std::int64_t p0 = blk * kPairBlock;
-        const int len = static_cast<int>(std::min<std::int64_t>(kPairBlock, np - p0));
-        std::int32_t cand[kPairBlock];
-        Vec3 cand_d[kPairBlock];
-        int nc = 0;
-        std::uint8_t was_on[kPairBlock];
-        for (int m = 0; m < len; ++m) {
-          const std::int64_t p = p0 + m;
-          was_on[m] = slots_dirty ? 1 : pair_active_[p];
-          pair_active_[p] = 0;
-          if (prefetch && p + kPairAhead < np) prefetch_pair(p + kPairAhead);
-          const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
-          const Vec3 d = image(g_.x[b] - g_.x[a]);
-          const double rr = pair_shapes_.radius[a] + pair_shapes_.radius[b];
-          // Only the bounding spheres: the list holds just the pairs whose capsules were within
-          // the skin at the rebuild (the capsule test is done there), and of these ~80 % still
-          // overlap, so testing the capsules again here cost more (three dependent divisions and
-          // unpredictable clamps per pair) than the PW solves it saved, which prove the other
-          // ~20 % apart at their first iterate (docs/PERFORMANCE.md, third round).
-          // A pair with a separation certificate (PairList::gap) cannot touch while the two
-          // grains' motions since the build add up to less than the certified gap: no PW solve.
-          const bool pass = d.squaredNorm() < rr * rr && motion_[a] + motion_[b] >= pairs_.gap[p];
-          cand[nc] = static_cast<std::int32_t>(p);
-          cand_d[nc] = d;
-          nc += pass ? 1 : 0;
-        }
-        struct Touch {
-          std::int32_t p;
-          Vec3 normal, point, cb;
-          double overlap;
-        };
-        Touch touch[kPairBlock];
-        int nt = 0;
-        // Pairs proven apart stop early (kPairLoopPW): the 40 % of PW solves in a settled bed
-        // that end not touching cost one iteration instead of two or three.
-        const auto record = [&](std::int32_t p, std::int32_t a, std::int32_t b, const PWContact& pw,
-                                const Vec3& cb) {
-          pairs_.lambda[p] = pw.lambda;
-          pairs_.gap[p] = certified_gap(pw, a, b);
-          touch[nt] = {p, pw.normal, pw.point, cb, pw.overlap};
-          nt += pw.touching ? 1 : 0;
-        };
-        // Two candidates at a time through the two-lane solver (perram_wertheim_x2.hpp: the
-        // scalar solver's result bit for bit, for the one-iteration warm starts that are almost
-        // all of a settled bed's solves); a lane it does not finish, and an odd last candidate,
-        // take the scalar solver.
-        int mc = 0;
-        for (; mc + 1 < nc; mc += 2) {
-          const std::int32_t pair0 = cand[mc], pair1 = cand[mc + 1];
-          const std::int32_t a0 = pairs_.i[pair0], b0 = pairs_.j[pair0];
-          const std::int32_t a1 = pairs_.i[pair1], b1 = pairs_.j[pair1];
-          OrientedSpheroid B0 = os_[b0], B1 = os_[b1];
-          B0.c = g_.x[a0] + cand_d[mc];
-          B1.c = g_.x[a1] + cand_d[mc + 1];
-          const PWPair two = perram_wertheim_x2(os_[a0], B0, pairs_.lambda[pair0], os_[a1], B1,
-                                                pairs_.lambda[pair1]);
-          record(pair0, a0, b0,
-                 two.done[0] ? two.c[0]
-                             : perram_wertheim(os_[a0], B0, pairs_.lambda[pair0], kPairLoopPW),
-                 B0.c);
-          record(pair1, a1, b1,
-                 two.done[1] ? two.c[1]
-                             : perram_wertheim(os_[a1], B1, pairs_.lambda[pair1], kPairLoopPW),
-                 B1.c);
-        }
-        if (mc < nc) {
-          const std::int32_t p = cand[mc];
-          const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
-          OrientedSpheroid B = os_[b];
-          B.c = g_.x[a] + cand_d[mc];
-          record(p, a, b, perram_wertheim(os_[a], B, pairs_.lambda[p], kPairLoopPW), B.c);
-        }
-        for (int m = 0; m < nt; ++m) {
-          const Touch& tc = touch[m];
-          const std::int32_t p = tc.p;
-          const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
-          const Vec3 ra = tc.point - g_.x[a];
-          const Vec3 rb = tc.point - tc.cb;
-          const Vec3 vrel = (g_.v[b] + g_.w[b].cross(rb)) - (g_.v[a] + g_.w[a].cross(ra));
-          const ContactForce cf =
-              law_.evaluate(tc.normal, tc.overlap, vrel, pair_law_[p], dt, pairs_.spring[p]);
-          pair_active_[p] = 1;
-          pair_force_[p] = cf.on_b;
-          pair_torque_a_[p] = ra.cross(-cf.on_b);
-          pair_torque_b_[p] = rb.cross(cf.on_b);
-          pair_fn_[p] = cf.fn;
-          pair_ft_[p] = cf.ft;
-          pair_overlap_[p] =
-              tc.overlap / std::min(pair_shapes_.cap_radius[a], pair_shapes_.cap_radius[b]);
-          overlap_max = std::max(overlap_max, pair_overlap_[p]);  // as before: a NaN is skipped
-        }
-        // A pair not in contact holds +0 spring, force and torques. Only a pair that was in
-        // contact at the last evaluation can hold anything else (the others were zeroed when
-        // their contact ended; after a rebuild or a load, slots_dirty_ makes every pair count as
-        // such). Contacts that end are rare, so the branch is predictable and the loop writes
-        // almost nothing.
-        for (int m = 0; m < len; ++m) {
-          const std::int64_t p = p0 + m;
-          if (was_on[m] && !pair_active_[p]) {
-            pair_overlap_[p] = 0.0;
-            pairs_.spring[p].setZero();
-            pair_force_[p].setZero();
-            pair_torque_a_[p].setZero();
-            pair_torque_b_[p].setZero();
-          }
-        }
-      }
-      lap_in_region(Phase::PairLoop, t0);
-      // ---- per-grain gather in fixed pair order, floor, body and fluid forces ----
-      // No barrier after it: the kick below reads only what the gather wrote for the same
-      // grain, and two static-schedule loops over the same n in one region give each thread the
-      // same grains (OpenMP guarantees it), so every grain is kicked by the thread that gathered
-      // it. (Without the kick, the region's end is the barrier.)
-#pragma omp for schedule(static) nowait
-      for (std::int64_t k = 0; k < n; ++k) {
-        floor_active_[k] = 0;
-        floor_fn_[k] = 0.0;
-        floor_ft_[k] = 0.0;
-        if (g_.fixed[k]) {
-          f_ext_[k].setZero();
-          t_ext_[k].setZero();
-          beta_[k] = 0.0;
-          continue;
-        }
-        Vec3 F = g_.mass[k] * s_.gravity;
-        Vec3 T = Vec3::Zero();
-        // Every incident pair is added, without a branch: a pair not in contact holds +0 (set
-        // by the pair loop), and adding a zero leaves F and T unchanged bit for bit, because
-        // neither can be -0 (both start at +0 or a non-zero value, and a sum of non-zero terms
-        // that cancels is +0). F - f is F + (-f) exactly, so the sign flip is the subtraction.
-        if (prefetch && k + kGatherAhead < n) prefetch_gather(k + kGatherAhead);
-        for (std::int32_t e = pairs_.offset[k]; e < pairs_.offset[k + 1]; ++e) {
-          const std::int32_t p = pairs_.incident[e];
-          const bool first = pairs_.i[p] == k;
-          F += negate_if(pair_force_[p], first);
-          T += first ? pair_torque_a_[p] : pair_torque_b_[p];
-        }
-        // A grain whose centre is 2b or more above the floor cannot touch it (its lowest point
-        // is at most b below the centre): no need to solve for its lowest point.
-        FloorContact fc;  // not touching
-        if (g_.x[k].z() - s_.floor_z < floor_reach_[k]) fc = floor_contact(os_[k], s_.floor_z);
-        if (fc.touching) {
-          const Vec3 r = fc.point - g_.x[k];
-          const Vec3 vrel = -(g_.v[k] + g_.w[k].cross(r));  // floor relative to grain
-          const ContactForce cf =
-              law_.evaluate(-Vec3::UnitZ(), fc.overlap, vrel, floor_law_[k], dt, floor_spring_[k]);
-          F -= cf.on_b;
-          T += r.cross(-cf.on_b);
-          floor_active_[k] = 1;
-          floor_fn_[k] = cf.fn;
-          floor_ft_[k] = cf.ft;
-        } else {
-          floor_spring_[k].setZero();
-        }
-        beta_[k] = 0.0;
-        if (!dry()) {
-          const FluidSample fs = fluid_.sample(static_cast<std::size_t>(k), g_.x[k]);
-          F -= volume_[k] * fs.grad_p;  // pressure gradient: buoyancy in a fluid at rest
-          const Vec3 rel = fs.u - g_.v[k];
-          const double speed = rel.norm();
-          const Vec3 dir = speed > 0.0 ? Vec3(rel / speed) : Vec3(Vec3::UnitZ());
-          const double aperp = g_.shape[k].projected_area(os_[k].u, dir);
-          const double area = s_.drag_area == DragArea::Projected ? aperp : drag_[k].ref_area;
-          beta_[k] = fs.eps < 1.0
-                         ? di_felice_beta(s_.fluid_density, s_.viscosity, speed, aperp, area,
-                                          drag_[k], fs.eps)
-                         : drag_beta(s_.fluid_density, s_.viscosity, speed, aperp, area, drag_[k]);
-          u_fluid_[k] = fs.u;
-          T += gamma_[k] * fs.half_curl;
-          fluid_.deposit(static_cast<std::size_t>(k), beta_[k] * rel, beta_[k]);
-        }
-        f_ext_[k] = F;
-        t_ext_[k] = T;
-      }
-      lap_in_region(Phase::Gather, t0);
-      if constexpr (kKick) {
-        // overlap_max, the pair loop's reduction, is complete for every thread since that
-        // loop's barrier. A runaway overlap stops the run with the state before the kick.
-        if (overlap_max <= s_.max_overlap_ratio) {
-#pragma omp for schedule(static)
-          for (std::int64_t k = 0; k < n; ++k) kick_store_grain(k, kick_h);
+      if constexpr (kDrift) {
+#pragma omp for schedule(static) reduction(| : bad, moved)
+        for (std::int64_t k = 0; k < n; ++k) {
+          drift_one(k, kick_h, drift_h, cached_vf, have_ref, bad, moved);
         }
         lap_in_region(Phase::Integrate, t0);
+      }
+      // bad and moved are complete for every thread since the drift loop's barrier.
+      if (!kDrift || (bad | moved) == 0) {
+        const MinimumImage image = image_;  // a local copy: the pair loop's stores cannot alias it
+        const bool slots_dirty = slots_dirty_;
+        if constexpr (!kShapesSet) {
+#pragma omp for schedule(static)
+          for (std::int64_t k = 0; k < n; ++k) set_shape(k, long_axis(g_.q[k]));
+          lap_in_region(Phase::Shapes, t0);
+        }
+        // ---- pair loop: bounding spheres, then the narrow phase (PW) ----
+        // (The mid phase, bounding capsules, is in the pair-list rebuild: neighbor/pair_list.hpp.)
+        // In blocks of kPairBlock pairs, one phase at a time: the bounding-sphere test over the
+        // block's pairs lists the survivors, PW runs over those and lists the touching ones, the
+        // contact law runs over these. Each pair gets exactly the operations of a pair-by-pair loop
+        // (results are per pair, so the same bits); the pass/fail branches that a pair-by-pair loop
+        // mispredicts for about a third of the pairs become loop counts.
+        const std::int64_t nblocks = (np + kPairBlock - 1) / kPairBlock;
+#pragma omp for schedule(static) reduction(max : overlap_max)
+        for (std::int64_t blk = 0; blk < nblocks; ++blk) {
+          const std::int64_t p0 = blk * kPairBlock;
+          const int len = static_cast<int>(std::min<std::int64_t>(kPairBlock, np - p0));
+          std::int32_t cand[kPairBlock];
+          Vec3 cand_d[kPairBlock];
+          int nc = 0;
+          std::uint8_t was_on[kPairBlock];
+          for (int m = 0; m < len; ++m) {
+            const std::int64_t p = p0 + m;
+            was_on[m] = slots_dirty ? 1 : pair_active_[p];
+            pair_active_[p] = 0;
+            if (prefetch && p + kPairAhead < np) prefetch_pair(p + kPairAhead);
+            const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
+            const Vec3 d = image(g_.x[b] - g_.x[a]);
+            const double rr = pair_shapes_.radius[a] + pair_shapes_.radius[b];
+            // Only the bounding spheres: the list holds just the pairs whose capsules were within
+            // the skin at the rebuild (the capsule test is done there), and of these ~80 % still
+            // overlap, so testing the capsules again here cost more (three dependent divisions and
+            // unpredictable clamps per pair) than the PW solves it saved, which prove the other
+            // ~20 % apart at their first iterate (docs/PERFORMANCE.md, third round).
+            // A pair with a separation certificate (PairList::gap) cannot touch while the two
+            // grains' motions since the build add up to less than the certified gap: no PW solve.
+            const bool pass = d.squaredNorm() < rr * rr && motion_[a] + motion_[b] >= pairs_.gap[p];
+            cand[nc] = static_cast<std::int32_t>(p);
+            cand_d[nc] = d;
+            nc += pass ? 1 : 0;
+          }
+          struct Touch {
+            std::int32_t p;
+            Vec3 normal, point, cb;
+            double overlap;
+          };
+          Touch touch[kPairBlock];
+          int nt = 0;
+          // Pairs proven apart stop early (kPairLoopPW): the 40 % of PW solves in a settled bed
+          // that end not touching cost one iteration instead of two or three.
+          const auto record = [&](std::int32_t p, std::int32_t a, std::int32_t b,
+                                  const PWContact& pw, const Vec3& cb) {
+            pairs_.lambda[p] = pw.lambda;
+            pairs_.gap[p] = certified_gap(pw, a, b);
+            touch[nt] = {p, pw.normal, pw.point, cb, pw.overlap};
+            nt += pw.touching ? 1 : 0;
+          };
+          // Two candidates at a time through the two-lane solver (perram_wertheim_x2.hpp: the
+          // scalar solver's result bit for bit, for the one-iteration warm starts that are almost
+          // all of a settled bed's solves); a lane it does not finish, and an odd last candidate,
+          // take the scalar solver.
+          int mc = 0;
+          for (; mc + 1 < nc; mc += 2) {
+            const std::int32_t pair0 = cand[mc], pair1 = cand[mc + 1];
+            const std::int32_t a0 = pairs_.i[pair0], b0 = pairs_.j[pair0];
+            const std::int32_t a1 = pairs_.i[pair1], b1 = pairs_.j[pair1];
+            OrientedSpheroid B0 = os_[b0], B1 = os_[b1];
+            B0.c = g_.x[a0] + cand_d[mc];
+            B1.c = g_.x[a1] + cand_d[mc + 1];
+            const PWPair two = perram_wertheim_x2(os_[a0], B0, pairs_.lambda[pair0], os_[a1], B1,
+                                                  pairs_.lambda[pair1]);
+            record(pair0, a0, b0,
+                   two.done[0] ? two.c[0]
+                               : perram_wertheim(os_[a0], B0, pairs_.lambda[pair0], kPairLoopPW),
+                   B0.c);
+            record(pair1, a1, b1,
+                   two.done[1] ? two.c[1]
+                               : perram_wertheim(os_[a1], B1, pairs_.lambda[pair1], kPairLoopPW),
+                   B1.c);
+          }
+          if (mc < nc) {
+            const std::int32_t p = cand[mc];
+            const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
+            OrientedSpheroid B = os_[b];
+            B.c = g_.x[a] + cand_d[mc];
+            record(p, a, b, perram_wertheim(os_[a], B, pairs_.lambda[p], kPairLoopPW), B.c);
+          }
+          for (int m = 0; m < nt; ++m) {
+            const Touch& tc = touch[m];
+            const std::int32_t p = tc.p;
+            const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
+            const Vec3 ra = tc.point - g_.x[a];
+            const Vec3 rb = tc.point - tc.cb;
+            const Vec3 vrel = (g_.v[b] + g_.w[b].cross(rb)) - (g_.v[a] + g_.w[a].cross(ra));
+            const ContactForce cf =
+                law_.evaluate(tc.normal, tc.overlap, vrel, pair_law_[p], dt, pairs_.spring[p]);
+            pair_active_[p] = 1;
+            pair_force_[p] = cf.on_b;
+            pair_torque_a_[p] = ra.cross(-cf.on_b);
+            pair_torque_b_[p] = rb.cross(cf.on_b);
+            pair_fn_[p] = cf.fn;
+            pair_ft_[p] = cf.ft;
+            pair_overlap_[p] =
+                tc.overlap / std::min(pair_shapes_.cap_radius[a], pair_shapes_.cap_radius[b]);
+            overlap_max = std::max(overlap_max, pair_overlap_[p]);  // as before: a NaN is skipped
+          }
+          // A pair not in contact holds +0 spring, force and torques. Only a pair that was in
+          // contact at the last evaluation can hold anything else (the others were zeroed when
+          // their contact ended; after a rebuild or a load, slots_dirty_ makes every pair count as
+          // such). Contacts that end are rare, so the branch is predictable and the loop writes
+          // almost nothing.
+          for (int m = 0; m < len; ++m) {
+            const std::int64_t p = p0 + m;
+            if (was_on[m] && !pair_active_[p]) {
+              pair_overlap_[p] = 0.0;
+              pairs_.spring[p].setZero();
+              pair_force_[p].setZero();
+              pair_torque_a_[p].setZero();
+              pair_torque_b_[p].setZero();
+            }
+          }
+        }
+        lap_in_region(Phase::PairLoop, t0);
+        // ---- per-grain gather in fixed pair order, floor, body and fluid forces ----
+        // No barrier after it: the kick below reads only what the gather wrote for the same
+        // grain, and two static-schedule loops over the same n in one region give each thread the
+        // same grains (OpenMP guarantees it), so every grain is kicked by the thread that gathered
+        // it. (Without the kick, the region's end is the barrier.)
+#pragma omp for schedule(static) nowait
+        for (std::int64_t k = 0; k < n; ++k) {
+          floor_active_[k] = 0;
+          floor_fn_[k] = 0.0;
+          floor_ft_[k] = 0.0;
+          if (g_.fixed[k]) {
+            f_ext_[k].setZero();
+            t_ext_[k].setZero();
+            beta_[k] = 0.0;
+            continue;
+          }
+          Vec3 F = g_.mass[k] * s_.gravity;
+          Vec3 T = Vec3::Zero();
+          // Every incident pair is added, without a branch: a pair not in contact holds +0 (set
+          // by the pair loop), and adding a zero leaves F and T unchanged bit for bit, because
+          // neither can be -0 (both start at +0 or a non-zero value, and a sum of non-zero terms
+          // that cancels is +0). F - f is F + (-f) exactly, so the sign flip is the subtraction.
+          if (prefetch && k + kGatherAhead < n) prefetch_gather(k + kGatherAhead);
+          for (std::int32_t e = pairs_.offset[k]; e < pairs_.offset[k + 1]; ++e) {
+            const std::int32_t p = pairs_.incident[e];
+            const bool first = pairs_.i[p] == k;
+            F += negate_if(pair_force_[p], first);
+            T += first ? pair_torque_a_[p] : pair_torque_b_[p];
+          }
+          // A grain whose centre is 2b or more above the floor cannot touch it (its lowest point
+          // is at most b below the centre): no need to solve for its lowest point.
+          FloorContact fc;  // not touching
+          if (g_.x[k].z() - s_.floor_z < floor_reach_[k]) fc = floor_contact(os_[k], s_.floor_z);
+          if (fc.touching) {
+            const Vec3 r = fc.point - g_.x[k];
+            const Vec3 vrel = -(g_.v[k] + g_.w[k].cross(r));  // floor relative to grain
+            const ContactForce cf = law_.evaluate(-Vec3::UnitZ(), fc.overlap, vrel, floor_law_[k],
+                                                  dt, floor_spring_[k]);
+            F -= cf.on_b;
+            T += r.cross(-cf.on_b);
+            floor_active_[k] = 1;
+            floor_fn_[k] = cf.fn;
+            floor_ft_[k] = cf.ft;
+          } else {
+            floor_spring_[k].setZero();
+          }
+          beta_[k] = 0.0;
+          if (!dry()) {
+            const FluidSample fs = fluid_.sample(static_cast<std::size_t>(k), g_.x[k]);
+            F -= volume_[k] * fs.grad_p;  // pressure gradient: buoyancy in a fluid at rest
+            const Vec3 rel = fs.u - g_.v[k];
+            const double speed = rel.norm();
+            const Vec3 dir = speed > 0.0 ? Vec3(rel / speed) : Vec3(Vec3::UnitZ());
+            const double aperp = g_.shape[k].projected_area(os_[k].u, dir);
+            const double area = s_.drag_area == DragArea::Projected ? aperp : drag_[k].ref_area;
+            beta_[k] = fs.eps < 1.0 ? di_felice_beta(s_.fluid_density, s_.viscosity, speed, aperp,
+                                                     area, drag_[k], fs.eps)
+                                    : drag_beta(s_.fluid_density, s_.viscosity, speed, aperp, area,
+                                                drag_[k]);
+            u_fluid_[k] = fs.u;
+            T += gamma_[k] * fs.half_curl;
+            fluid_.deposit(static_cast<std::size_t>(k), beta_[k] * rel, beta_[k]);
+          }
+          f_ext_[k] = F;
+          t_ext_[k] = T;
+        }
+        lap_in_region(Phase::Gather, t0);
+        if constexpr (kKick) {
+          // overlap_max, the pair loop's reduction, is complete for every thread since that
+          // loop's barrier. A runaway overlap stops the run with the state before the kick.
+          if (overlap_max <= s_.max_overlap_ratio) {
+#pragma omp for schedule(static)
+            for (std::int64_t k = 0; k < n; ++k) kick_store_grain(k, kick_h);
+          }
+          lap_in_region(Phase::Integrate, t0);
+        }
+      }
+    }
+    if constexpr (kDrift) {
+      check_finite(bad);
+      time_ += s_.dt;
+      ++steps_;
+      if (moved) {  // the forces, after the rebuild, in a region of their own
+        double t1 = clock();
+        prepare_pairs(true);
+        lap(Phase::Neighbour, t1);
+        compute_forces<true, true>(kick_h);
+        return;
       }
     }
     // Maximum overlap: the pair loop's max reduction over the pairs in contact (the others hold
@@ -768,25 +804,27 @@ class Engine {
     ensure_kick_factors(hk);
     const auto n = static_cast<std::int64_t>(g_.size());
     const bool have_ref = pairs_.x_ref.size() == g_.size() && pairs_.u_ref.size() == g_.size();
-    const double skin = s_.skin;
     int bad = 0, moved = have_ref ? 0 : 1;
     const bool cached_vf = kick_vf_h_ == hk;
 #pragma omp parallel for schedule(static) reduction(| : bad, moved) if (parallel_)
-    for (std::int64_t k = 0; k < n; ++k) {
-      if (!g_.fixed[k]) {
-        kick_grain<false>(k, hk, cached_vf);  // drift_grain sets w
-        if (!drift_grain(k, hd)) bad = 1;
-      }
-      const Vec3 u = long_axis(g_.q[k]);
-      set_shape(k, u);
-      if (have_ref) {
-        const GrainMotion gm = motion_of(k, u, skin);
-        motion_[k] = gm.body;
-        if (gm.stale) moved = 1;
-      }
-    }
+    for (std::int64_t k = 0; k < n; ++k) drift_one(k, hk, hd, cached_vf, have_ref, bad, moved);
     check_finite(bad);
     return moved != 0;
+  }
+  /// kick_drift's work for grain k; sets bad / moved (never clears them).
+  [[gnu::always_inline]] void drift_one(std::int64_t k, double hk, double hd, bool cached_vf,
+                                        bool have_ref, int& bad, int& moved) {
+    if (!g_.fixed[k]) {
+      kick_grain<false>(k, hk, cached_vf);  // drift_grain sets w
+      if (!drift_grain(k, hd)) bad = 1;
+    }
+    const Vec3 u = long_axis(g_.q[k]);
+    set_shape(k, u);
+    if (have_ref) {
+      const GrainMotion gm = motion_of(k, u, s_.skin);
+      motion_[k] = gm.body;
+      if (gm.stale) moved = 1;
+    }
   }
 
   /// Grain k's motion since the last build (the staleness test and the certificate bound).
@@ -894,6 +932,11 @@ class Engine {
       __builtin_prefetch(&pair_torque_b_[p]);
     }
   }
+  /// The fluid's begin_step does nothing (QuiescentFluid): step() is then one parallel region
+  /// (drift, pair loop, gather, kick) while the list stays fresh; results are the same bits.
+  static constexpr bool kFusedStep = requires {
+    requires Fluid::kBeginStepIsNoop;
+  };
   /// The pair loop's PW settings: the defaults, plus the exit for pairs proven apart.
   static constexpr PWSettings kPairLoopPW{.exit_when_separated = true};
   bool parallel_ = true;

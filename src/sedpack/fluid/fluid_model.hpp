@@ -38,6 +38,9 @@ concept FluidModelPolicy = requires(F f, const F cf, const Grains& g, std::size_
 class QuiescentFluid {
  public:
   QuiescentFluid(double density, const Vec3& gravity) : grad_p_(density * gravity) {}
+  /// begin_step does nothing: the engine may then run the drift and the forces of a step in one
+  /// parallel region (a model that reads the grains in begin_step must not declare this).
+  static constexpr bool kBeginStepIsNoop = true;
   void begin_step(const Grains& /*g*/, double /*dt*/) {}
   [[nodiscard]] FluidSample sample(std::size_t /*k*/, const Vec3& /*x*/) const {
     FluidSample s;
