@@ -8,6 +8,8 @@
 //                                 ny w: 1x1, 5x2, 10x10 for 1e3, 1e4, 1e5 grains). The bed is
 //                                 periodic, so every copy has the same contacts as the original.
 //   Fall/threads:T                the random fill of case (a) falling (no contacts yet).
+//   BedPairs/narrow_x2            the narrow phase as the engine runs it: two solves at a time
+//                                 through the two-lane solver, the early exit on.
 //   BedPairs/mid, BedPairs/narrow the pair loop of the settled bed split in two: the broad and
 //                                 mid phase (bounding spheres, then capsules) over every
 //                                 candidate pair, and PW (warm-started from the engine's stored
@@ -44,6 +46,7 @@
 
 #include "sedpack/config/config.hpp"
 #include "sedpack/contact/capsule.hpp"
+#include "sedpack/contact/perram_wertheim_x2.hpp"
 #include "sedpack/engine/factory.hpp"
 #include "sedpack/io/particles_csv.hpp"
 #include "sedpack/setup/initial_state.hpp"
@@ -336,6 +339,55 @@ void BM_BedPairsNarrow(benchmark::State& state) {
   state.counters["items/s"] = benchmark::Counter(ns, benchmark::Counter::kIsIterationInvariantRate);
 }
 
+/// The same PW solves as BedPairs/narrow with the engine's settings (the early exit for pairs
+/// proven apart), two at a time through perram_wertheim_x2 as the engine's pair loop runs them
+/// (a lane it does not finish takes the scalar solver). Counter `two_lane`: the fraction of
+/// solves the two-lane solver finished.
+void BM_BedPairsNarrowX2(benchmark::State& state) {
+  const BedPairs& bp = bed_pairs();
+  std::vector<std::size_t> survivors;
+  for (std::size_t p = 0; p < bp.i.size(); ++p) {
+    Vec3 d;
+    if (mid_pass(bp, p, d)) survivors.push_back(p);
+  }
+  const PWSettings settings{.exit_when_separated = true};
+  const auto other = [&bp](std::size_t p) {
+    OrientedSpheroid B = bp.os[bp.j[p]];
+    B.c = bp.os[bp.i[p]].c + bp.image(bp.os[bp.j[p]].c - bp.os[bp.i[p]].c);
+    return B;
+  };
+  std::int64_t finished = 0;
+  for (auto _ : state) {
+    std::size_t m = 0;
+    for (; m + 1 < survivors.size(); m += 2) {
+      const std::size_t p0 = survivors[m], p1 = survivors[m + 1];
+      const OrientedSpheroid B0 = other(p0), B1 = other(p1);
+      const PWPair two = perram_wertheim_x2(bp.os[bp.i[p0]], B0, bp.lambda[p0], bp.os[bp.i[p1]], B1,
+                                            bp.lambda[p1]);
+      for (int l = 0; l < 2; ++l) {
+        finished += two.done[l];
+        if (!two.done[l]) {
+          const std::size_t p = l == 0 ? p0 : p1;
+          const PWContact pw =
+              perram_wertheim(bp.os[bp.i[p]], l == 0 ? B0 : B1, bp.lambda[p], settings);
+          benchmark::DoNotOptimize(pw);
+        }
+      }
+      benchmark::DoNotOptimize(two);
+    }
+    if (m < survivors.size()) {
+      const PWContact pw = perram_wertheim(bp.os[bp.i[survivors[m]]], other(survivors[m]),
+                                           bp.lambda[survivors[m]], settings);
+      benchmark::DoNotOptimize(pw);
+    }
+  }
+  const double ns = static_cast<double>(survivors.size());
+  state.counters["items"] = ns;  // PW solves
+  state.counters["two_lane"] =
+      static_cast<double>(finished) / (ns * static_cast<double>(state.iterations()));
+  state.counters["items/s"] = benchmark::Counter(ns, benchmark::Counter::kIsIterationInvariantRate);
+}
+
 /// Any settled packing: --bed_file=particles.csv of a finished run and --bed_config=its
 /// config.toml (e.g. a quick-sweep case at alpha = 0.3), same warm-up and timing as Bed.
 void BM_BedFile(benchmark::State& state) {
@@ -392,6 +444,7 @@ BENCHMARK(BM_Fall)
     ->UseRealTime();
 BENCHMARK(BM_BedPairsMid)->Name("BedPairs/mid")->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BedPairsNarrow)->Name("BedPairs/narrow")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BedPairsNarrowX2)->Name("BedPairs/narrow_x2")->Unit(benchmark::kMicrosecond);
 
 // ---- --fingerprint: bitwise state check ----
 
