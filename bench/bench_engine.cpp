@@ -314,13 +314,19 @@ void BM_BedPairsMid(benchmark::State& state) {
   state.counters["items/s"] = benchmark::Counter(np, benchmark::Counter::kIsIterationInvariantRate);
 }
 
-void BM_BedPairsNarrow(benchmark::State& state) {
-  const BedPairs& bp = bed_pairs();
-  std::vector<std::size_t> survivors;
+/// The pairs that pass mid_pass: the narrow phase's solves.
+std::vector<std::size_t> mid_survivors(const BedPairs& bp) {
+  std::vector<std::size_t> out;
   for (std::size_t p = 0; p < bp.i.size(); ++p) {
     Vec3 d;
-    if (mid_pass(bp, p, d)) survivors.push_back(p);
+    if (mid_pass(bp, p, d)) out.push_back(p);
   }
+  return out;
+}
+
+void BM_BedPairsNarrow(benchmark::State& state) {
+  const BedPairs& bp = bed_pairs();
+  const std::vector<std::size_t> survivors = mid_survivors(bp);
   std::int64_t touching = 0;
   for (auto _ : state) {
     for (const std::size_t p : survivors) {
@@ -345,11 +351,7 @@ void BM_BedPairsNarrow(benchmark::State& state) {
 /// solves the two-lane solver finished.
 void BM_BedPairsNarrowX2(benchmark::State& state) {
   const BedPairs& bp = bed_pairs();
-  std::vector<std::size_t> survivors;
-  for (std::size_t p = 0; p < bp.i.size(); ++p) {
-    Vec3 d;
-    if (mid_pass(bp, p, d)) survivors.push_back(p);
-  }
+  const std::vector<std::size_t> survivors = mid_survivors(bp);
   const PWSettings settings{.exit_when_separated = true};
   const auto other = [&bp](std::size_t p) {
     OrientedSpheroid B = bp.os[bp.j[p]];
