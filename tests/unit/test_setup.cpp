@@ -120,20 +120,49 @@ TEST(RandomFill, FillIsNumberedBottomUpAfterTheBaseLayerWhichKeepsItsOrder) {
       EXPECT_FALSE(g.fixed[k]);
     }
   }
-  // number_bottom_up is a permutation: every grain, with all its properties, is still there.
-  Grains shuffled = g;
+  // The base layer is the one a run without a fill makes (same seed), in its placement order.
+  Config base_only = c;
+  base_only.particles.count = 0;
+  const Grains base = make_initial_state(base_only);
+  ASSERT_EQ(base.size(), n_base);
+  for (std::size_t k = 0; k < n_base; ++k) {
+    EXPECT_EQ(base.x[k], g.x[k]) << "base grain " << k;
+  }
+  // number_bottom_up is a permutation: every grain, with all its properties, is still there
+  // (distinct velocities, spins and masses make every array's order visible).
+  Grains marked = g;
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const double t = static_cast<double>(k);
+    marked.v[k] = Vec3(t, 2 * t, 3 * t);
+    marked.w[k] = Vec3(-t, t, 0.5 * t);
+    marked.angmom[k] = Vec3(t, -t, t);
+    marked.force[k] = Vec3(4 * t, 0, 1);
+    marked.torque[k] = Vec3(0, 5 * t, 1);
+    marked.mass[k] = 1.0 + t;
+    marked.inertia[k] = Vec3(t, t, 2 * t);
+    marked.shape[k].a = 1.0 + t;
+  }
+  const Grains ordered = marked;
+  Grains shuffled = marked;
   std::vector<std::size_t> order(g.size());
   for (std::size_t k = 0; k < g.size(); ++k)
     order[k] = (k < n_base) ? k : g.size() - 1 - (k - n_base);
   shuffled.permute(order);  // the fill top down
   EXPECT_GT(shuffled.x[n_base].z(), shuffled.x.back().z());
   number_bottom_up(shuffled, n_base);
-  EXPECT_EQ(shuffled.x, g.x);
-  EXPECT_EQ(shuffled.id, g.id);
+  EXPECT_EQ(shuffled.x, ordered.x);
+  EXPECT_EQ(shuffled.id, ordered.id);
+  EXPECT_EQ(shuffled.v, ordered.v);
+  EXPECT_EQ(shuffled.w, ordered.w);
+  EXPECT_EQ(shuffled.angmom, ordered.angmom);
+  EXPECT_EQ(shuffled.force, ordered.force);
+  EXPECT_EQ(shuffled.torque, ordered.torque);
+  EXPECT_EQ(shuffled.mass, ordered.mass);
+  EXPECT_EQ(shuffled.inertia, ordered.inertia);
+  EXPECT_EQ(shuffled.fixed, ordered.fixed);
   for (std::size_t k = 0; k < g.size(); ++k) {
-    EXPECT_EQ(shuffled.q[k].coeffs(), g.q[k].coeffs());
-    EXPECT_EQ(shuffled.fixed[k], g.fixed[k]);
-    EXPECT_EQ(shuffled.mass[k], g.mass[k]);
+    EXPECT_EQ(shuffled.q[k].coeffs(), ordered.q[k].coeffs());
+    EXPECT_EQ(shuffled.shape[k].a, ordered.shape[k].a);
   }
 }
 

@@ -13,7 +13,11 @@
 // starts, pairs that need a second iteration or a bisection, coincident centres) falls back.
 // Every lane operation is the scalar solver's IEEE operation in the same order (the build has
 // -ffp-contract=off), which is what makes the results identical; tests/unit/test_fast_paths.cpp
-// checks it on random pairs.
+// checks it on random pairs. The 3-vector dot products here sum (x0 y0 + x1 y1) + x2 y2, which
+// is the order of Eigen 3.4's vectorised reductions in the scalar solver; a build with
+// EIGEN_DONT_VECTORIZE sums in another order, and that test would then fail.
+// The lanes use the engine pair loop's settings (Engine::kPairLoopPW, checked there by a
+// static_assert): the default step tolerance and the early exit.
 #pragma once
 
 #include <cmath>

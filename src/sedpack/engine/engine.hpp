@@ -626,7 +626,7 @@ class Engine {
       check_finite(bad);
       time_ += s_.dt;
       ++steps_;
-      if (moved) {  // the forces, after the rebuild, in a region of their own
+      if (moved || bad) {  // the forces, after the rebuild, in a region of their own
         double t1 = clock();
         prepare_pairs(true);
         lap(Phase::Neighbour, t1);
@@ -939,6 +939,9 @@ class Engine {
   };
   /// The pair loop's PW settings: the defaults, plus the exit for pairs proven apart.
   static constexpr PWSettings kPairLoopPW{.exit_when_separated = true};
+  static_assert(kPairLoopPW.exit_when_separated &&
+                    kPairLoopPW.step_tolerance == PWSettings{}.step_tolerance,
+                "perram_wertheim_x2 implements these settings only");
   bool parallel_ = true;
   MinimumImage image_;  ///< s_.box with cached reciprocal periods (the hot loops' minimum image)
   [[no_unique_address]] Timers timers_;
