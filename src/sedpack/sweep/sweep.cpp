@@ -32,6 +32,7 @@
 
 #include "sedpack/config/config.hpp"
 #include "sedpack/io/atomic_file.hpp"
+#include "sedpack/io/dir_lock.hpp"
 
 extern char** environ;
 
@@ -312,9 +313,31 @@ std::optional<json> read_summary(const fs::path& dir, std::string* error = nullp
   return j;
 }
 
-/// Whether a case folder is finished, interrupted (checkpoint but no summary) or fresh; throws
-/// ConfigError when it holds a run of a different configuration (stale results of an edited
-/// sweep would otherwise be mixed into the tables silently).
+/// How much older than checkpoint.bin a summary.json must be to count as superseded by it (see
+/// inspect_case). A finished run writes its final checkpoint just before summary.json, so its
+/// summary is never the older one; the margin keeps a folder copied without its times (plain
+/// `cp -r` writes the files in directory order, each with the time of the copy) finished.
+constexpr auto kSupersededMargin = std::chrono::seconds(2);
+
+/// Whether summary.json is older than checkpoint.bin by more than kSupersededMargin.
+bool summary_older_than_checkpoint(const fs::path& dir) {
+  std::error_code e1, e2;
+  const auto summary = fs::last_write_time(dir / kSummary, e1);
+  const auto checkpoint = fs::last_write_time(dir / kCheckpoint, e2);
+  return !e1 && !e2 && summary + kSupersededMargin < checkpoint;
+}
+
+/// Whether a case folder is finished, interrupted or fresh:
+///   - Done: summary.json exists and is not older than checkpoint.bin;
+///   - Interrupted: checkpoint.bin exists and summary.json does not (a run stopped by a signal,
+///     or killed; an extended resume renames the earlier final outputs to NAME.superseded
+///     before it continues, so those folders land here too), or summary.json is older than
+///     the checkpoint: a run resumed from a finished folder and killed after it wrote a newer
+///     checkpoint (by a sedpack that did not set the old outputs aside), whose summary.json
+///     describes an earlier state than the one the folder now continues from;
+///   - Fresh: neither.
+/// Throws ConfigError when the folder holds a run of a different configuration (stale results
+/// of an edited sweep would otherwise be mixed into the tables silently).
 CaseState inspect_case(const fs::path& dir, const Config& want) {
   const json want_j = config_to_json(want);
   std::string have_v, want_v;
@@ -324,7 +347,7 @@ CaseState inspect_case(const fs::path& dir, const Config& want) {
         "away or choose another --out",
         dir.string(), what, key, have_v, want_v));
   };
-  if (fs::exists(dir / kSummary)) {
+  if (fs::exists(dir / kSummary) && !summary_older_than_checkpoint(dir)) {
     std::string error;
     const auto s = read_summary(dir, &error);
     if (!s) throw ConfigError(error);
@@ -355,8 +378,10 @@ CaseState inspect_case(const fs::path& dir, const Config& want) {
 // Child processes
 // ------------------------------------------------------------------------------------------------
 
-/// Starts argv[0] with stdin from /dev/null and stdout+stderr appended to `log`.
-pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
+/// Starts argv[0] with stdin from /dev/null, stdout+stderr appended to `log`, and the
+/// environment `envp` (default: this process's). The child stays in this process's group.
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log,
+            char* const* envp = environ) {
   std::vector<char*> argv;
   argv.reserve(args.size() + 1);
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
@@ -367,12 +392,59 @@ pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
   posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
   posix_spawn_file_actions_adddup2(&fa, 1, 2);
   pid_t pid = -1;
-  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), envp);
   posix_spawn_file_actions_destroy(&fa);
   if (rc != 0) {
     throw std::runtime_error(fmt::format("cannot start {}: {}", args[0], std::strerror(rc)));
   }
   return pid;
+}
+
+/// A copy of this process's environment with kParentPidVariable set to this process's pid (any
+/// value it had replaced), for the case children. This process's own environment is untouched.
+class ChildEnvironment {
+ public:
+  ChildEnvironment() {
+    const std::string prefix = std::string(kParentPidVariable) + "=";
+    for (char** e = environ; e != nullptr && *e != nullptr; ++e) {
+      if (std::string_view(*e).rfind(prefix, 0) != 0) text_.emplace_back(*e);
+    }
+    text_.push_back(prefix + std::to_string(::getpid()));
+    for (auto& t : text_) pointers_.push_back(t.data());
+    pointers_.push_back(nullptr);
+  }
+  ChildEnvironment(const ChildEnvironment&) = delete;
+  ChildEnvironment& operator=(const ChildEnvironment&) = delete;
+  [[nodiscard]] char* const* envp() const { return pointers_.data(); }
+
+ private:
+  std::vector<std::string> text_;
+  std::vector<char*> pointers_;
+};
+
+/// Whether process `pid` has a handler installed for `sig` (the SigCgt mask of
+/// /proc/PID/status). A `sedpack run` catches its stop signals from its start; on the first one
+/// it may restore the default action, after which a second delivery would end it before its
+/// checkpoint is written. True when the mask cannot be read.
+bool catches_signal(pid_t pid, int sig) {
+  std::ifstream in(fmt::format("/proc/{}/status", pid));
+  if (!in) return true;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("SigCgt:", 0) != 0) continue;
+    try {
+      const unsigned long long mask = std::stoull(line.substr(7), nullptr, 16);
+      return ((mask >> (sig - 1)) & 1ull) != 0;
+    } catch (const std::exception&) {
+      return true;
+    }
+  }
+  return true;
+}
+
+/// A child's exit code that means it stopped on SIGINT, SIGTERM or SIGHUP (its checkpoint
+/// written, or killed by that signal before it could catch it): a resumable interruption.
+bool is_stop_code(int code) {
+  return code == 128 + SIGINT || code == 128 + SIGTERM || code == 128 + SIGHUP;
 }
 
 /// The exit status as a number: the exit code, or 128 + signal for a killed process.
@@ -844,6 +916,23 @@ int run_sweep(const SweepOptions& opt) {
   const fs::path binary = opt.sedpack_binary.empty() ? self_executable() : opt.sedpack_binary;
   const bool sharded = opt.shard_count > 1;
 
+  // The output folder's lock, held until the sweep returns. An unsharded sweep holds it
+  // exclusively: it runs every case and writes the tables. A shard holds it shared (shards of
+  // one sweep run side by side by design) plus its own shard's lock exclusively (the same shard
+  // twice is refused); --collect holds it shared, so it may read the shards' partial results
+  // but never writes the tables while an unsharded sweep runs. The case folders are inspected
+  // under the lock, so never while another sweep is writing them.
+  fs::create_directories(plan.out);
+  const DirLock out_lock = DirLock::acquire(
+      plan.out, "sweep", sharded || opt.collect ? LockMode::Shared : LockMode::Exclusive);
+  DirLock shard_lock;
+  if (sharded) {
+    shard_lock = DirLock::acquire(
+        plan.out, fmt::format("sweep --shard {}/{}", opt.shard_index, opt.shard_count),
+        LockMode::Exclusive,
+        fmt::format(".sedpack.shard-{}-of-{}.lock", opt.shard_index, opt.shard_count));
+  }
+
   // Every case folder already on disk is checked before anything runs (stale results refused).
   std::vector<const SweepCase*> mine;
   std::vector<CaseState> state;
@@ -869,7 +958,6 @@ int run_sweep(const SweepOptions& opt) {
   // Each case gets its share of the cores, unless the sweep file chose run.threads itself
   // (results do not depend on the thread count: the engine is deterministic across threads).
   const int threads = std::max(1, cores / jobs);
-  fs::create_directories(plan.out);
   write_cases_csv(plan);
   const std::size_t n_total = plan.cases.size();
   if (!opt.quiet) {
@@ -889,10 +977,20 @@ int run_sweep(const SweepOptions& opt) {
     pid_t pid;
     std::size_t pos;
     Clock::time_point start;
+    bool signalled = false;  ///< the stop signal has been passed on to it
   };
   std::vector<Running> running;
   std::size_t next = 0, finished = 0, failed = 0;
-  bool interrupted = false, forwarded = false;
+  bool interrupted = false;
+  // The signal that stops this sweep: the one that set opt.stop, or the one a case stopped on
+  // when a case was signalled on its own (0 until either happens).
+  int stop_sig = 0;
+  const auto stop_requested = [&] { return opt.stop != nullptr && opt.stop->load(); };
+  const auto requested_signal = [&] {
+    const int sig = opt.stop_signal != nullptr ? opt.stop_signal->load() : 0;
+    return sig > 0 ? sig : SIGINT;
+  };
+  const ChildEnvironment child_env;
   std::vector<std::string> failures;
   const auto t0 = Clock::now();
   double case_seconds = 0;  // wall time of the cases finished in this invocation
@@ -920,7 +1018,7 @@ int run_sweep(const SweepOptions& opt) {
       for (const auto& a : args) cmd += (cmd.empty() ? "" : " ") + a;
       os << "# sedpack sweep: " << cmd << "\n";
     }
-    running.push_back({spawn(args, log), pos, Clock::now()});
+    running.push_back({spawn(args, log, child_env.envp()), pos, Clock::now()});
     if (!opt.quiet) {
       say(fmt::format("[{}/{}] {} {}", c.index + 1, n_total,
                       state[pos] == CaseState::Interrupted ? "resume" : "start ",
@@ -933,8 +1031,9 @@ int run_sweep(const SweepOptions& opt) {
     const fs::path dir = plan.out / c.dir_name;
     const double wall = std::chrono::duration<double>(Clock::now() - r.start).count();
     const auto s = code == 0 ? read_summary(dir) : std::nullopt;
-    if (code == 130 || (opt.stop && opt.stop->load() && code != 0)) {
+    if (is_stop_code(code) || (stop_requested() && code != 0)) {
       interrupted = true;
+      if (stop_sig == 0 && is_stop_code(code)) stop_sig = code - 128;
       say(fmt::format("[{}/{}] interrupted after {}; the next sweep resumes it", c.index + 1,
                       n_total, duration_text(wall)));
       return;
@@ -975,11 +1074,21 @@ int run_sweep(const SweepOptions& opt) {
   };
 
   while (next < todo.size() || !running.empty()) {
-    const bool stopping = interrupted || (opt.stop && opt.stop->load());
-    if (stopping && !forwarded && opt.stop && opt.stop->load()) {
-      // A terminal's Ctrl-C reaches the children already; a stop set any other way is passed on.
-      for (const auto& r : running) ::kill(r.pid, SIGINT);
-      forwarded = true;
+    if (stop_requested() && stop_sig == 0) stop_sig = requested_signal();
+    const bool stopping = interrupted || stop_requested();
+    if (stop_requested()) {
+      // The stop signal goes to every running case once. A signal sent to the whole process
+      // group (a terminal's Ctrl-C or hang-up, `kill -- -PGID`, a batch system signalling every
+      // process of the job) has reached the cases already, and one that restored the default
+      // action on it would be ended by a second delivery before its checkpoint is written: a
+      // case is signalled only while it still has a handler for the signal. A case started just
+      // before the stop that has not installed its handler yet gets it on a later pass.
+      for (auto& r : running) {
+        if (!r.signalled && catches_signal(r.pid, stop_sig)) {
+          ::kill(r.pid, stop_sig);
+          r.signalled = true;
+        }
+      }
     }
     while (!stopping && running.size() < static_cast<std::size_t>(jobs) && next < todo.size()) {
       start_case(todo[next++]);
@@ -1001,12 +1110,13 @@ int run_sweep(const SweepOptions& opt) {
     if (!reaped) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
 
-  if (interrupted || (opt.stop && opt.stop->load())) {
+  if (interrupted || stop_requested()) {
+    if (stop_sig == 0) stop_sig = requested_signal();  // the stop came after the last pass
     say(
-        fmt::format("sweep interrupted: {} of {} cases finished in this session; run the same "
-                    "command again to continue",
-                    finished, todo.size()));
-    return kSweepInterrupted;
+        fmt::format("sweep interrupted (signal {}): {} of {} cases finished in this session; run "
+                    "the same command again to continue",
+                    stop_sig, finished, todo.size()));
+    return sweep_interrupted_code(stop_sig);
   }
   if (!sharded) {
     collect(plan, binary, opt.quiet);

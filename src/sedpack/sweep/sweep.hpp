@@ -33,21 +33,37 @@ struct SweepOptions {
   /// Path of the sedpack executable, started once per case (`sedpack run ...`). Empty: this
   /// process's own executable (/proc/self/exe), which is right for the sedpack binary itself.
   std::filesystem::path sedpack_binary;
-  /// Optional: set asynchronously (SIGINT). No new case starts; running ones are asked to
-  /// checkpoint (SIGINT) and the sweep returns 130 once they have exited.
+  /// Optional: set asynchronously (by the CLI's SIGINT, SIGTERM and SIGHUP handler). No new
+  /// case starts; the stop signal is passed on to every running case that has not had it yet
+  /// (each writes a checkpoint and exits), and the sweep returns 128 + the signal once they have
+  /// all exited.
   const std::atomic<bool>* stop = nullptr;
+  /// Optional: the number of the signal that set `stop`; null or 0 counts as SIGINT.
+  const std::atomic<int>* stop_signal = nullptr;
 };
+
+/// Name of the environment variable that carries the sweep's pid to each `sedpack run` case.
+/// A run that finds it set dies with its parent (prctl PR_SET_PDEATHSIG) and stops at once if
+/// its parent is already another process (docs/SWEEP.md).
+inline constexpr const char* kParentPidVariable = "SEDPACK_PARENT_PID";
 
 /// Exit codes of run_sweep (besides 2, which the caller returns for a ConfigError).
 inline constexpr int kSweepOk = 0;             ///< every case of this invocation finished
 inline constexpr int kSweepCaseFailed = 3;     ///< at least one case exited non-zero
 inline constexpr int kSweepIncomplete = 4;     ///< --collect: some cases have no summary.json
 inline constexpr int kSweepInterrupted = 130;  ///< stopped by SIGINT; rerun to continue
+/// Exit code of a sweep stopped by signal `sig` (SIGINT 130, SIGHUP 129, SIGTERM 143).
+inline constexpr int sweep_interrupted_code(int sig) {
+  return 128 + sig;
+}
 
 /// Runs (or, with options.collect, collects) the sweep and returns the process exit code.
 /// Throws ConfigError for a bad sweep file (unknown key, empty or mixed-type list, missing base,
 /// a case whose config does not validate, a case folder holding results of another config)
-/// before any case runs; the message names the sweep file and the key.
+/// before any case runs; the message names the sweep file and the key. Throws InputError when
+/// another sweep holds the output folder's lock (DirLock, docs/SWEEP.md): an unsharded sweep
+/// holds it exclusively, a shard and --collect shared (shards may run side by side), and a
+/// shard also holds its own shard's lock exclusively.
 int run_sweep(const SweepOptions& options);
 
 /// Parses "i/n" (as given to --shard) into {i, n}; throws ConfigError unless 0 <= i < n.
