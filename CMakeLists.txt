@@ -16,6 +16,7 @@ option(SEDPACK_SANITIZE "Build with address and undefined-behaviour sanitizers" 
 option(SEDPACK_NATIVE "Optimise for the build machine (-march=native)" OFF)
 option(SEDPACK_BUILD_TESTS "Build the test suite" ON)
 option(SEDPACK_BUILD_BENCH "Build the benchmarks" ON)
+option(SEDPACK_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; fuzz/README.md)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 # Results must not depend on how the compiler contracts a*b+c: keep IEEE semantics.
@@ -39,6 +40,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 find_package(CLI11 REQUIRED)
 find_package(PNG REQUIRED)
+# zlib (a dependency of libpng already): its crc32 checksums the checkpoints.
+find_package(ZLIB REQUIRED)
 
 # ---------------------------------------------------------------------------
 # The engine library: every .cpp under src/sedpack
@@ -47,7 +50,7 @@ file(GLOB_RECURSE SEDPACK_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/se
 add_library(sedpack_core STATIC ${SEDPACK_SOURCES})
 target_include_directories(sedpack_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(sedpack_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX fmt::fmt
-  nlohmann_json::nlohmann_json PkgConfig::TOMLPP PNG::PNG)
+  nlohmann_json::nlohmann_json PkgConfig::TOMLPP PNG::PNG ZLIB::ZLIB)
 target_compile_definitions(sedpack_core PUBLIC EIGEN_NO_DEBUG)
 
 add_executable(sedpack apps/sedpack_main.cpp)
@@ -62,4 +65,8 @@ if(SEDPACK_BUILD_TESTS)
 endif()
 if(SEDPACK_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(SEDPACK_FUZZ)
+  enable_testing()  # the fuzz targets' ctest label `fuzz`, also without SEDPACK_BUILD_TESTS
+  add_subdirectory(fuzz)
 endif()

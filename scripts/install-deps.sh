@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages sedpack needs. Idempotent: does nothing when all are present.
 set -euo pipefail
 PKGS=(g++ cmake make pkg-config libeigen3-dev libtomlplusplus-dev libcli11-dev libfmt-dev
-      nlohmann-json3-dev libgtest-dev libbenchmark-dev libomp-dev libpng-dev
+      nlohmann-json3-dev libgtest-dev libbenchmark-dev libomp-dev libpng-dev zlib1g-dev
       python3-matplotlib python3-numpy)
 missing=()
 for p in "${PKGS[@]}"; do

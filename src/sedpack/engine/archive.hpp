@@ -1,8 +1,12 @@
 // A minimal binary archive for checkpoints: the same `archive(ar)` member serves for writing
 // and reading, so what is saved and what is loaded cannot drift apart. Values are stored as
 // their raw bytes (the checkpoint is for the same build on the same machine kind: resume is
-// bit for bit).
+// bit for bit). Both sides keep a running CRC-32 of the bytes they pass and a byte count, so a
+// checkpoint can end with a trailer that the reader verifies (engine/checkpoint.hpp), and the
+// reader refuses any length field that points past the end of the payload.
 #pragma once
+
+#include <zlib.h>
 
 #include <cstdint>
 #include <cstring>
@@ -19,6 +23,19 @@ namespace sedpack {
 
 static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Quat) == 4 * sizeof(double));
 
+/// CRC-32 (zlib's polynomial) of `n` bytes, continuing from `crc` (0 to start).
+inline std::uint32_t crc32_update(std::uint32_t crc, const void* data, std::uint64_t n) {
+  const auto* p = static_cast<const Bytef*>(data);
+  uLong c = crc;
+  while (n > 0) {
+    const auto chunk = static_cast<uInt>(std::min<std::uint64_t>(n, 1u << 30));
+    c = ::crc32(c, p, chunk);
+    p += chunk;
+    n -= chunk;
+  }
+  return static_cast<std::uint32_t>(c);
+}
+
 class ArchiveWriter {
  public:
   explicit ArchiveWriter(std::ostream& os) : os_(os) {}
@@ -26,27 +43,43 @@ class ArchiveWriter {
   void operator()(const T& v) {
     if constexpr (std::is_same_v<T, std::string>) {
       (*this)(static_cast<std::uint64_t>(v.size()));
-      os_.write(v.data(), static_cast<std::streamsize>(v.size()));
+      put(v.data(), v.size());
     } else if constexpr (requires {
                            v.data();
                            v.size();
                            typename T::value_type;
                          }) {
       (*this)(static_cast<std::uint64_t>(v.size()));
-      os_.write(reinterpret_cast<const char*>(v.data()),
-                static_cast<std::streamsize>(v.size() * sizeof(typename T::value_type)));
+      put(v.data(), v.size() * sizeof(typename T::value_type));
     } else {
-      os_.write(reinterpret_cast<const char*>(&v), sizeof(T));
+      put(&v, sizeof(T));
     }
   }
+  /// Bytes written so far and their CRC-32.
+  [[nodiscard]] std::uint64_t bytes() const { return bytes_; }
+  [[nodiscard]] std::uint32_t crc() const { return crc_; }
 
  private:
+  void put(const void* p, std::uint64_t n) {
+    os_.write(static_cast<const char*>(p), static_cast<std::streamsize>(n));
+    crc_ = crc32_update(crc_, p, n);
+    bytes_ += n;
+  }
   std::ostream& os_;
+  std::uint64_t bytes_ = 0;
+  std::uint32_t crc_ = 0;
+};
+
+/// Thrown by ArchiveReader for a length field past the end or a short read.
+struct ArchiveError : std::runtime_error {
+  using std::runtime_error::runtime_error;
 };
 
 class ArchiveReader {
  public:
-  explicit ArchiveReader(std::istream& is) : is_(is) {}
+  /// `limit`: the number of payload bytes the stream holds from here; no read goes past it.
+  explicit ArchiveReader(std::istream& is, std::uint64_t limit = ~std::uint64_t{0})
+      : is_(is), limit_(limit) {}
   template <class T>
   void operator()(T& v) {
     if constexpr (std::is_same_v<T, std::string>) {
@@ -54,7 +87,7 @@ class ArchiveReader {
       (*this)(n);
       check_size(n);
       v.resize(n);
-      is_.read(v.data(), static_cast<std::streamsize>(n));
+      get(v.data(), n);
     } else if constexpr (requires {
                            v.data();
                            v.size();
@@ -63,21 +96,39 @@ class ArchiveReader {
                          }) {
       std::uint64_t n = 0;
       (*this)(n);
-      check_size(n * sizeof(typename T::value_type));
+      constexpr std::uint64_t elem = sizeof(typename T::value_type);
+      if (n > (limit_ - bytes_) / elem) fail_past_end();
       v.resize(n);
-      is_.read(reinterpret_cast<char*>(v.data()),
-               static_cast<std::streamsize>(n * sizeof(typename T::value_type)));
+      get(v.data(), n * elem);
     } else {
-      is_.read(reinterpret_cast<char*>(&v), sizeof(T));
+      get(&v, sizeof(T));
     }
-    if (!is_) throw std::runtime_error("checkpoint is truncated or corrupt");
+  }
+  [[nodiscard]] std::uint64_t bytes() const { return bytes_; }
+  [[nodiscard]] std::uint64_t limit() const { return limit_; }
+  /// Moves back to stream position `pos`, where bytes() was `bytes_at_pos`, to read again.
+  void reread_from(std::streampos pos, std::uint64_t bytes_at_pos) {
+    is_.clear();
+    is_.seekg(pos);
+    bytes_ = bytes_at_pos;
   }
 
  private:
-  static void check_size(std::uint64_t bytes) {
-    if (bytes > (std::uint64_t{1} << 36)) throw std::runtime_error("checkpoint is corrupt");
+  void check_size(std::uint64_t n) const {
+    if (n > limit_ - bytes_) fail_past_end();
+  }
+  [[noreturn]] static void fail_past_end() {
+    throw ArchiveError("a length field points past the end of the checkpoint (corrupt)");
+  }
+  void get(void* p, std::uint64_t n) {
+    check_size(n);
+    is_.read(static_cast<char*>(p), static_cast<std::streamsize>(n));
+    if (!is_) throw ArchiveError("the checkpoint ends early (truncated)");
+    bytes_ += n;
   }
   std::istream& is_;
+  std::uint64_t limit_;
+  std::uint64_t bytes_ = 0;
 };
 
 /// Every array of a Grains, in a fixed order.

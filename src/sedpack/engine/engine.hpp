@@ -212,6 +212,7 @@ class Engine {
     ar(valid);
     forces_valid_ = valid != 0;
     kick_vf_h_ = -1.0;
+    check_archived_state();
     pairs_.build_incidence(g_.size());
     update_pair_constants();
     refresh_motion();
@@ -840,6 +841,33 @@ class Engine {
     for (std::size_t k = 0; k < n; ++k) {
       motion_[k] = motion_of(static_cast<std::int64_t>(k), long_axis(g_.q[k]), s_.skin).body;
     }
+  }
+
+  /// After archive(): every per-grain array has one entry per grain, every per-pair array one
+  /// per pair, and the pairs are grain indices i < j in range. A checkpoint whose checksum
+  /// matches always passes; this guards the reader against crafted or garbled payloads (the
+  /// checkpoint fuzz target reads them with the checksum off). Throws std::runtime_error.
+  void check_archived_state() const {
+    const std::size_t n = g_.x.size(), np = pairs_.i.size();
+    // Arrays that prepare_pairs() sizes may also be empty (a state saved before any force
+    // evaluation).
+    const auto sized = [](const auto& v, std::size_t m) { return v.empty() || v.size() == m; };
+    bool ok = g_.q.size() == n && g_.v.size() == n && g_.w.size() == n && g_.angmom.size() == n &&
+              g_.force.size() == n && g_.torque.size() == n && g_.shape.size() == n &&
+              g_.mass.size() == n && g_.inertia.size() == n && g_.fixed.size() == n &&
+              g_.id.size() == n && floor_spring_.size() == n && f_ext_.size() == n &&
+              t_ext_.size() == n && u_fluid_.size() == n && beta_.size() == n &&
+              floor_active_.size() == n && sized(floor_fn_, n) && sized(floor_ft_, n) &&
+              pairs_.j.size() == np && pairs_.lambda.size() == np && pairs_.spring.size() == np &&
+              pairs_.gap.size() == np && sized(pair_active_, np) && sized(pair_fn_, np) &&
+              sized(pair_ft_, np) && sized(pair_overlap_, np) &&
+              (pairs_.x_ref.empty() || pairs_.x_ref.size() == n) &&
+              (pairs_.u_ref.empty() || pairs_.u_ref.size() == n) && n == inv_mass_.size();
+    for (std::size_t p = 0; ok && p < np; ++p) {
+      ok = pairs_.i[p] >= 0 && pairs_.i[p] < pairs_.j[p] &&
+           static_cast<std::size_t>(pairs_.j[p]) < n;
+    }
+    if (!ok) throw std::runtime_error("the engine state's arrays do not match (corrupt)");
   }
 
   void check_finite(int bad) const {

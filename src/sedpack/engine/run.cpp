@@ -10,12 +10,21 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <sstream>
+#include <string_view>
+#include <type_traits>
+#include <array>
+#include <algorithm>
+#include <cstring>
+#include <cerrno>
 
 #include "sedpack/analysis/packing.hpp"
 #include "sedpack/config/config.hpp"
+#include "sedpack/engine/checkpoint.hpp"
 #include "sedpack/engine/factory.hpp"
 #include "sedpack/io/atomic_file.hpp"
 #include "sedpack/io/contacts_csv.hpp"
+#include "sedpack/io/input_error.hpp"
 #include "sedpack/io/particles_csv.hpp"
 #include "sedpack/io/series.hpp"
 #include "sedpack/io/vtk.hpp"
@@ -29,7 +38,6 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-constexpr char kMagic[] = "SEDPACK-CHECKPOINT-2";  // 2: the pair list keeps u_ref and gap
 
 const char* reason_name(StopReason r) {
   switch (r) {
@@ -66,13 +74,169 @@ void write_checkpoint(const fs::path& dir, const Config& cfg, DriverState ds, do
   ds.wall_before = wall_now;
   write_file_atomically(dir / kCheckpointFile, [&](std::ostream& os) {
     ArchiveWriter ar(os);
-    std::string magic = kMagic;
+    std::string magic = kCheckpointMagic;
     ar(magic);
     std::string toml = config_to_toml(cfg);
     ar(toml);
     ds.archive(ar);
     e.archive(ar);
+    // The trailer (engine/checkpoint.hpp), written past the archive: not part of the CRC.
+    const std::uint64_t size = ar.bytes();
+    const std::uint32_t crc = ar.crc();
+    os.write(reinterpret_cast<const char*>(&size), sizeof size);
+    os.write(reinterpret_cast<const char*>(&crc), sizeof crc);
+    os.write(kCheckpointEndTag, sizeof kCheckpointEndTag);
   });
+}
+
+// ------------------------------------------------------------------------------------------------
+// Reading a checkpoint (engine/checkpoint.hpp has the format)
+// ------------------------------------------------------------------------------------------------
+
+[[noreturn]] void refuse_checkpoint(const std::string& name, const std::string& why) {
+  throw InputError(fmt::format("cannot resume from '{}': {}", name, why));
+}
+
+/// Checks the framing of a checkpoint of `size` bytes in `is` (magic and version, end marker,
+/// length, and the CRC unless `verify_crc` is false); returns the payload size. Leaves `is` at
+/// the start.
+std::uint64_t verify_checkpoint_frame(std::istream& is, std::uint64_t size, const std::string& name,
+                                      bool verify_crc) {
+  constexpr std::uint64_t kMagicLen = sizeof(kCheckpointMagic) - 1;
+  if (size < 8 + kMagicLen + kCheckpointTrailerBytes) {
+    refuse_checkpoint(name, fmt::format("the file is {} bytes long: truncated, or not a sedpack "
+                                        "checkpoint",
+                                        size));
+  }
+  is.seekg(0);
+  std::uint64_t magic_len = 0;
+  is.read(reinterpret_cast<char*>(&magic_len), sizeof magic_len);
+  std::string head(std::min<std::uint64_t>(magic_len, 64), '\0');
+  is.read(head.data(), static_cast<std::streamsize>(head.size()));
+  if (!is) refuse_checkpoint(name, "cannot read the file");
+  const std::string prefix = "SEDPACK-CHECKPOINT-";
+  if (head.rfind(prefix, 0) != 0 || magic_len > 64) {
+    refuse_checkpoint(name, "not a sedpack checkpoint (no SEDPACK-CHECKPOINT header)");
+  }
+  if (head != kCheckpointMagic) {
+    refuse_checkpoint(name, fmt::format("checkpoint format '{}' is from another sedpack version "
+                                        "(this one reads '{}'); rerun the case with this build",
+                                        head, kCheckpointMagic));
+  }
+  std::uint64_t payload = 0;
+  std::uint32_t crc = 0;
+  char tag[4] = {};
+  is.seekg(static_cast<std::streamoff>(size - kCheckpointTrailerBytes));
+  is.read(reinterpret_cast<char*>(&payload), sizeof payload);
+  is.read(reinterpret_cast<char*>(&crc), sizeof crc);
+  is.read(tag, sizeof tag);
+  if (!is) refuse_checkpoint(name, "cannot read the file's trailer");
+  if (std::memcmp(tag, kCheckpointEndTag, sizeof tag) != 0) {
+    refuse_checkpoint(name, "no end marker: the file is truncated or has bytes appended");
+  }
+  if (payload != size - kCheckpointTrailerBytes) {
+    refuse_checkpoint(name, fmt::format("the file is {} bytes long but its trailer records {} + {}: "
+                                        "truncated or appended to",
+                                        size, payload, kCheckpointTrailerBytes));
+  }
+  if (verify_crc) {
+    is.seekg(0);
+    std::vector<char> buf(1 << 20);
+    std::uint32_t c = 0;
+    for (std::uint64_t left = payload; left > 0;) {
+      const auto chunk = std::min<std::uint64_t>(left, buf.size());
+      is.read(buf.data(), static_cast<std::streamsize>(chunk));
+      if (!is) refuse_checkpoint(name, "cannot read the file");
+      c = crc32_update(c, buf.data(), chunk);
+      left -= chunk;
+    }
+    if (c != crc) {
+      refuse_checkpoint(name, fmt::format("checksum mismatch (CRC-32 {:08x}, recorded {:08x}): the "
+                                          "file is corrupt",
+                                          c, crc));
+    }
+  }
+  is.clear();
+  is.seekg(0);
+  return payload;
+}
+
+/// What a checkpoint holds before the engine state.
+struct CheckpointHead {
+  Config cfg;          ///< the embedded config (no overrides applied)
+  std::string toml;    ///< its text
+  DriverState ds;
+  Grains grains;       ///< read ahead to build the engine; the engine reads them again
+};
+
+/// Whether every array of `g` has one entry per grain and every grain a usable shape, mass and
+/// inertia (a checkpoint that passed its CRC always has; this guards against crafted files).
+bool grains_consistent(const Grains& g) {
+  const std::size_t n = g.x.size();
+  if (g.q.size() != n || g.v.size() != n || g.w.size() != n || g.angmom.size() != n ||
+      g.force.size() != n || g.torque.size() != n || g.shape.size() != n || g.mass.size() != n ||
+      g.inertia.size() != n || g.fixed.size() != n || g.id.size() != n) {
+    return false;
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    const Spheroid& s = g.shape[k];
+    if (!(s.a > 0.0 && s.b >= s.a && std::isfinite(s.b)) || !(g.mass[k] > 0.0) ||
+        !std::isfinite(g.mass[k]) || !(g.inertia[k].minCoeff() > 0.0) ||
+        !g.inertia[k].allFinite() || !g.x[k].allFinite() || !g.q[k].coeffs().allFinite() ||
+        g.fixed[k] > 1) {
+      return false;
+    }
+  }
+  return true;
+}
+
+/// Parses the head of a verified checkpoint; `ar` is left at the engine state.
+CheckpointHead read_checkpoint_head(std::istream& is, ArchiveReader& ar, const std::string& name,
+                                    const fs::path& dir) {
+  CheckpointHead h;
+  std::string magic;
+  try {
+    ar(magic);
+    ar(h.toml);
+  } catch (const ArchiveError& ex) {
+    refuse_checkpoint(name, ex.what());
+  }
+  try {
+    h.cfg = parse_config(h.toml, name + " (embedded config)", dir);
+  } catch (const ConfigError& ex) {
+    refuse_checkpoint(name, fmt::format("its embedded config does not parse: {}", ex.what()));
+  }
+  try {
+    h.ds.archive(ar);
+    if (!(h.ds.dt > 0.0) || !std::isfinite(h.ds.dt)) {
+      refuse_checkpoint(name, "its time step is not a positive number (corrupt)");
+    }
+    const std::streampos pos = is.tellg();
+    const std::uint64_t at = ar.bytes();
+    archive_grains(ar, h.grains);
+    ar.reread_from(pos, at);  // the engine's archive() reads the grains again
+  } catch (const ArchiveError& ex) {
+    refuse_checkpoint(name, ex.what());
+  }
+  if (!grains_consistent(h.grains)) {
+    refuse_checkpoint(name, "the grain arrays do not match (corrupt)");
+  }
+  return h;
+}
+
+/// Reads the engine state into `e`; throws InputError naming `name` for anything wrong,
+/// including bytes left over after the state.
+template <class E>
+void read_checkpoint_engine(E& e, ArchiveReader& ar, const std::string& name) {
+  try {
+    e.archive(ar);
+  } catch (const std::exception& ex) {  // ArchiveError, or a consistency check of the engine
+    refuse_checkpoint(name, ex.what());
+  }
+  if (ar.bytes() != ar.limit()) {
+    refuse_checkpoint(name, fmt::format("{} bytes after the engine state were not read (corrupt)",
+                                        ar.limit() - ar.bytes()));
+  }
 }
 
 /// The run loop, for any engine instantiation (QuiescentEngine, StokesEngine).
@@ -360,72 +524,160 @@ RunResult run_simulation(const Config& cfg, const RunOptions& options) {
   return d.run();
 }
 
+namespace {
+
+/// The keys `sedpack run --resume --set` may change: none of them changes the trajectory.
+constexpr std::array<std::string_view, 10> kResumeKeys = {
+    "run.max_time",          "run.max_steps",          "run.threads",
+    "run.checkpoint_interval", "run.settle_force_ratio", "run.settle_torque_ratio",
+    "run.settle_speed",      "run.settle_time",        "output.",
+    "analysis."};
+
+bool resume_may_change(std::string_view key) {
+  return std::any_of(kResumeKeys.begin(), kResumeKeys.end(), [&](std::string_view a) {
+    return key == a || (a.back() == '.' && key.rfind(a, 0) == 0);
+  });
+}
+
+/// The first key (section.leaf) whose value differs between two config_to_json objects,
+/// skipping the keys a resume may change; empty when they agree.
+std::string first_physics_difference(const nlohmann::json& a, const nlohmann::json& b,
+                                     std::string& va, std::string& vb) {
+  for (const auto& [section, keys] : a.items()) {
+    for (const auto& [leaf, value] : keys.items()) {
+      const std::string key = section + "." + leaf;
+      if (resume_may_change(key)) continue;
+      const nlohmann::json other =
+          b.contains(section) && b[section].contains(leaf) ? b[section][leaf] : nlohmann::json();
+      if (value != other) {
+        va = value.dump();
+        vb = other.dump();
+        return key;
+      }
+    }
+  }
+  return {};
+}
+
+/// A folder's config.toml must describe the run its checkpoint holds: a checkpoint copied from
+/// another run, or a config.toml edited by hand, is refused before anything is written.
+void check_folder_config(const fs::path& dir, const Config& embedded, const std::string& name) {
+  const fs::path toml = dir / "config.toml";
+  std::error_code ec;
+  if (!fs::exists(toml, ec)) return;
+  Config folder;
+  try {
+    folder = load_config(toml);
+  } catch (const ConfigError& ex) {
+    throw InputError(fmt::format("cannot resume from '{}': the folder's config.toml does not parse "
+                                 "({}); it must describe the checkpoint's run",
+                                 name, ex.what()));
+  }
+  std::string vf, vc;
+  const std::string key =
+      first_physics_difference(config_to_json(folder), config_to_json(embedded), vf, vc);
+  if (!key.empty()) {
+    throw InputError(fmt::format(
+        "cannot resume from '{}': {} disagrees with the checkpoint ({} = {} there, {} in the "
+        "checkpoint): the checkpoint belongs to another run; restore the folder's config.toml "
+        "or start the run anew",
+        name, toml.string(), key, vf, vc));
+  }
+}
+
+/// Before a resumed run continues, the outputs of its previous session (a finished run being
+/// extended) are renamed NAME.superseded: until the resumed run writes its own, nothing in the
+/// folder looks final (`sedpack sweep` takes a folder with summary.json for a finished case).
+void supersede_outputs(const fs::path& dir) {
+  for (const char* name :
+       {"summary.json", "particles.csv", "contacts.csv", "profile.csv", "packing.xyz"}) {
+    std::error_code ec;
+    if (fs::exists(dir / name, ec)) fs::rename(dir / name, dir / (std::string(name) + ".superseded"));
+  }
+}
+
+template <class E>
+E make_engine_for(const Config& cfg, Grains g, double dt) {
+  if constexpr (std::is_same_v<E, StokesEngine>) {
+    return make_stokes_engine(cfg, std::move(g), dt);
+  } else {
+    return make_quiescent_engine(cfg, std::move(g), dt);
+  }
+}
+
+}  // namespace
+
 RunResult resume_simulation(const fs::path& dir, const std::vector<std::string>& overrides,
                             RunOptions options) {
   const fs::path file = dir / kCheckpointFile;
-  std::ifstream is(file, std::ios::binary);
-  if (!is) throw ConfigError(fmt::format("cannot resume: no checkpoint '{}'", file.string()));
-  ArchiveReader ar(is);
-  std::string magic, toml;
-  try {
-    ar(magic);
-    if (magic.rfind("SEDPACK-CHECKPOINT-", 0) == 0 && magic != kMagic) {
-      throw std::runtime_error("checkpoint format '" + magic +
-                               "' is from another sedpack version (this one reads '" + kMagic +
-                               "'); rerun the case with this build");
-    }
-    if (magic != kMagic) throw std::runtime_error("not a sedpack checkpoint");
-    ar(toml);
-  } catch (const std::exception& ex) {
-    throw ConfigError(fmt::format("cannot resume from '{}': {}", file.string(), ex.what()));
+  const std::string name = file.string();
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) {
+    throw InputError(fmt::format("cannot resume: no checkpoint '{}'", name));
   }
-  Config cfg = parse_config(toml, file.string() + " (embedded config)", dir);
-  static const char* kAllowed[] = {"run.max_time",
-                                   "run.max_steps",
-                                   "run.threads",
-                                   "run.checkpoint_interval",
-                                   "run.settle_force_ratio",
-                                   "run.settle_torque_ratio",
-                                   "run.settle_speed",
-                                   "run.settle_time",
-                                   "output."};
+  std::ifstream is(file, std::ios::binary);
+  if (!is) {
+    throw std::runtime_error(fmt::format("cannot open '{}': {}", name, std::strerror(errno)));
+  }
+  const std::uint64_t payload = verify_checkpoint_frame(is, fs::file_size(file), name, true);
+  ArchiveReader ar(is, payload);
+  CheckpointHead head = read_checkpoint_head(is, ar, name, dir);
+  check_folder_config(dir, head.cfg, name);
+  Config cfg = head.cfg;
   for (const auto& o : overrides) {
     const std::string key = o.substr(0, o.find('='));
-    bool ok = false;
-    for (const char* a : kAllowed)
-      ok = ok || key == a || (a[std::strlen(a) - 1] == '.' && key.rfind(a, 0) == 0);
-    if (!ok) {
+    if (!resume_may_change(key)) {
       throw ConfigError(fmt::format(
           "--set {}: cannot be changed on resume (it would change the physics of the run); "
           "allowed: run.max_time, run.max_steps, run.threads, run.checkpoint_interval, "
-          "run.settle_*, output.*",
+          "run.settle_*, output.*, analysis.*",
           key));
     }
     apply_override(cfg, o);
   }
   set_threads(cfg);
-  DriverState ds;
-  ds.archive(ar);
-  const auto pos = is.tellg();
-  Grains g;
-  archive_grains(ar, g);
-  is.seekg(pos);
   options.out_dir = dir;
   const auto go = [&](auto e) {
-    e.archive(ar);
+    read_checkpoint_engine(e, ar, name);
+    supersede_outputs(dir);
+    write_file_atomically(dir / "config.toml",
+                          [&](std::ostream& os) { os << config_to_toml(cfg); });
     if (!options.quiet) {
       (options.log ? options.log
                    : [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); })(
           fmt::format("sedpack run --resume: continuing {} from t = {:.6g} s (step {})",
                       dir.string(), e.time(), e.steps()));
     }
-    Driver<decltype(e)> d(cfg, std::move(e), ds, options, true);
+    Driver<decltype(e)> d(cfg, std::move(e), head.ds, options, true);
     return d.run();
   };
   if (cfg.fluid.model == FluidModel::Stokes) {
-    return go(make_stokes_engine(cfg, std::move(g), ds.dt));
+    return go(make_stokes_engine(cfg, std::move(head.grains), head.ds.dt));
   }
-  return go(make_quiescent_engine(cfg, std::move(g), ds.dt));
+  return go(make_quiescent_engine(cfg, std::move(head.grains), head.ds.dt));
+}
+
+void check_checkpoint(std::string_view bytes, const std::string& name, bool verify_checksum) {
+  std::istringstream is{std::string(bytes)};
+  const std::uint64_t payload = verify_checkpoint_frame(is, bytes.size(), name, verify_checksum);
+  ArchiveReader ar(is, payload);
+  CheckpointHead head = read_checkpoint_head(is, ar, name, fs::current_path());
+  const auto load = [&](auto tag) {
+    using E = std::remove_pointer_t<decltype(tag)>;
+    E e = [&] {
+      try {
+        return make_engine_for<E>(head.cfg, std::move(head.grains), head.ds.dt);
+      } catch (const ConfigError& ex) {
+        refuse_checkpoint(name, ex.what());
+      }
+    }();
+    read_checkpoint_engine(e, ar, name);
+  };
+  if (head.cfg.fluid.model == FluidModel::Stokes) {
+    load(static_cast<StokesEngine*>(nullptr));
+  } else {
+    load(static_cast<QuiescentEngine*>(nullptr));
+  }
 }
 
 }  // namespace sedpack

@@ -95,6 +95,31 @@ StokesSettings make_stokes_settings(const Config& cfg) {
   return s;
 }
 
+void StokesFluid::check_archived_sizes() const {
+  const StokesGrid& G = s_.grid;
+  const std::size_t nc = static_cast<std::size_t>(G.nx) * G.ny * G.nz;
+  const std::size_t nzf = static_cast<std::size_t>(G.nx) * G.ny * (G.nz + 1);
+  const std::size_t n = shape_.size();
+  bool ok = curl_.size() == nc && drag_.size() == n && beta_.size() == n && acc_.size() == n &&
+            acc_beta_.size() == n && sample_.size() == n && stencil_.size() == 4 * n;
+  for (const auto* v : {&ux_, &uy_, &p_, &gpx_, &gpy_, &eps_}) ok = ok && v->size() == nc;
+  for (const auto* v : {&uz_, &gpz_}) ok = ok && v->size() == nzf;
+  if (ok) {
+    const auto in = [](std::int32_t v, int hi) { return v >= 0 && v < hi; };
+    for (std::size_t s = 0; s < stencil_.size(); ++s) {
+      const Stencil& st = stencil_[s];
+      // Slot 2 of each grain is the z-face stencil (nz + 1 layers), the others cell stencils
+      // (nz layers); k0 + 1 is read too (see stencil()).
+      const int layers = s % 4 == 2 ? G.nz + 1 : G.nz;
+      ok = ok && in(st.i0, G.nx) && in(st.i1, G.nx) && in(st.j0, G.ny) && in(st.j1, G.ny) &&
+           in(st.k0, layers - 1);
+    }
+  }
+  if (!ok || interval_ < 1) {
+    throw std::runtime_error("the fluid state does not match the grid or the grains (corrupt)");
+  }
+}
+
 StokesFluid::StokesFluid(const StokesSettings& s, const Grains& g) : s_(s) {
   const StokesGrid& G = s_.grid;
   const std::size_t nc = static_cast<std::size_t>(G.nx) * G.ny * G.nz;

@@ -110,6 +110,7 @@ class StokesFluid {
     ar(initialised_);
     ar(pending_);
     ar(drag_rate_);
+    check_archived_sizes();
   }
 
   // ---- inspection (tests, diagnostics, docs) ----
@@ -162,6 +163,11 @@ class StokesFluid {
     std::int32_t i0, i1, j0, j1, k0;
     double fx, fy, fz;
   };
+
+  /// After a load: every archived array has the size of this grid and these grains, and every
+  /// stencil index lies on the grid; throws std::runtime_error otherwise (a checkpoint whose
+  /// checksum matches always passes; the check guards the reader against crafted files).
+  void check_archived_sizes() const;
 
  private:
   [[nodiscard]] int cell(int i, int j, int k) const {
