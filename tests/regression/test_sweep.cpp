@@ -380,6 +380,44 @@ TEST_F(Sweep, ResultsFromBeforeAKeyExistedMatchWhenTheSweepKeepsItsDefault) {
   fs::remove_all(root);
 }
 
+TEST_F(Sweep, AFolderWhoseSummaryIsSupersededOrOlderThanItsCheckpointIsResumed) {
+  ASSERT_EQ(reference_rc_, kSweepOk);
+  // Copies of the four finished cases. Case 1's final outputs were set aside as NAME.superseded
+  // (as an extended resume does before it continues); case 2's summary.json is an hour older
+  // than its checkpoint (a resumed run killed after it wrote a newer checkpoint). Both count as
+  // interrupted and are resumed; cases 0 and 3 stay finished.
+  const fs::path root = scratch("superseded");
+  const fs::path sweep = write_sweep(root, 3000);
+  const fs::path out = root / "out";
+  fs::create_directories(out);
+  for (const auto& d : kDirs) fs::copy(ref_out() / d, out / d, fs::copy_options::recursive);
+  fs::rename(out / kDirs[1] / "summary.json", out / kDirs[1] / "summary.json.superseded");
+  const auto checkpoint_time = fs::last_write_time(out / kDirs[2] / "checkpoint.bin");
+  fs::last_write_time(out / kDirs[2] / "summary.json", checkpoint_time - std::chrono::hours(1));
+  // A summary.json a moment older than the checkpoint (within the margin for copies made
+  // without their times) is still finished.
+  const auto c3 = fs::last_write_time(out / kDirs[3] / "checkpoint.bin");
+  fs::last_write_time(out / kDirs[3] / "summary.json", c3 - std::chrono::milliseconds(500));
+  const std::string s0 = slurp(out / kDirs[0] / "summary.json");
+
+  ASSERT_EQ(run_sweep(options(sweep, out)), kSweepOk);
+  for (const std::size_t k : {1, 2}) {
+    const std::string log = slurp(out / kDirs[k] / "run.log");
+    EXPECT_NE(log.find("# sedpack sweep:", 1), std::string::npos) << kDirs[k] << " not rerun";
+    EXPECT_NE(log.find("--resume"), std::string::npos) << kDirs[k] << ":\n" << log;
+    EXPECT_TRUE(fs::exists(out / kDirs[k] / "summary.json")) << kDirs[k];
+    EXPECT_GE(fs::last_write_time(out / kDirs[k] / "summary.json"),
+              fs::last_write_time(out / kDirs[k] / "checkpoint.bin"));
+  }
+  for (const std::size_t k : {0, 3}) {
+    EXPECT_EQ(slurp(out / kDirs[k] / "run.log").find("# sedpack sweep:", 1), std::string::npos)
+        << kDirs[k] << " was run again";
+  }
+  EXPECT_EQ(slurp(out / kDirs[0] / "summary.json"), s0);
+  EXPECT_EQ(read_csv(out / "results.csv").size(), 5u);
+  fs::remove_all(root);
+}
+
 // ------------------------------------------------------------------------------------------------
 // Unit level: plan, aggregation, validation
 // ------------------------------------------------------------------------------------------------
