@@ -34,6 +34,10 @@ void append_double(std::string& out, double v);
 /// Reads a whole file into memory; throws InputError "FILE: cannot open ..." if it cannot.
 [[nodiscard]] std::string read_file_text(const std::string& path);
 
+/// The text without a leading UTF-8 byte order mark (EF BB BF), which some editors and
+/// spreadsheet programs write at the start of a CSV file; other text is returned unchanged.
+[[nodiscard]] std::string_view strip_bom(std::string_view text);
+
 /// Splits text into lines ('\n' separated, a trailing '\r' removed). A final line without a
 /// newline is kept; the empty piece after a final newline is not.
 [[nodiscard]] std::vector<std::string_view> split_lines(std::string_view text);

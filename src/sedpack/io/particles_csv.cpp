@@ -72,13 +72,16 @@ void write_particles_csv(const Grains& g, const std::filesystem::path& path) {
 }
 
 Grains read_particles_csv(const std::filesystem::path& path, double density) {
+  const std::string file = path.string();
+  return parse_particles_csv(csv::read_file_text(file), file, density);
+}
+
+Grains parse_particles_csv(std::string_view text, const std::string& file, double density) {
   if (!(density > 0.0) || !std::isfinite(density)) {
     throw std::invalid_argument(
-        fmt::format("read_particles_csv: density must be positive and finite, got {}", density));
+        fmt::format("parse_particles_csv: density must be positive and finite, got {}", density));
   }
-  const std::string file = path.string();
-  const std::string text = csv::read_file_text(file);
-  const std::vector<std::string_view> lines = csv::split_lines(text);
+  const std::vector<std::string_view> lines = csv::split_lines(csv::strip_bom(text));
   const auto skip = [](std::string_view l) {
     const std::string_view t = csv::trim(l);
     return t.empty() || t.front() == '#';

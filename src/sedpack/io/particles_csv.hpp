@@ -22,8 +22,14 @@ inline constexpr std::array<std::string_view, 17> kParticleColumns = {
 /// gives bit-identical doubles. Written atomically (write_file_atomically).
 void write_particles_csv(const Grains& g, const std::filesystem::path& path);
 
-/// Reads a particles.csv. Columns are found by header name, in any order; extra columns are
-/// ignored, so hand-written files work. Blank lines and lines starting with '#' are skipped.
+/// Reads a particles.csv: the file's text, parsed by parse_particles_csv with the path as name.
+/// A file that cannot be read is refused with InputError "FILE: cannot open ...".
+[[nodiscard]] Grains read_particles_csv(const std::filesystem::path& path, double density);
+
+/// Parses the text of a particles.csv; `name` stands for the file in every message. Columns are
+/// found by header name, in any order; extra columns are ignored, so hand-written files work.
+/// A UTF-8 byte order mark at the start of the text is skipped. Blank lines and lines starting
+/// with '#' are skipped.
 /// Mass and inertia follow from `density` (Grains::add); velocities come from the file; forces
 /// and torques start at zero.
 ///
@@ -34,7 +40,9 @@ void write_particles_csv(const Grains& g, const std::filesystem::path& path);
 /// 0 or 1, and an orientation quaternion whose norm differs from 1 by more than 1e-6.
 /// A quaternion within that tolerance is normalised; one that is already unit to rounding
 /// (|norm - 1| <= 4 ulp, as every file sedpack writes) is kept bit for bit, so a written
-/// state reads back exactly.
-[[nodiscard]] Grains read_particles_csv(const std::filesystem::path& path, double density);
+/// state reads back exactly. A density that is not positive and finite is a programming error
+/// (the config refuses it): std::invalid_argument.
+[[nodiscard]] Grains parse_particles_csv(std::string_view text, const std::string& name,
+                                         double density);
 
 }  // namespace sedpack
