@@ -412,7 +412,7 @@ int sweep_stopped_by(const SweepOptions& base, int sig, const std::vector<fs::pa
 
 TEST(SweepStop, TheStopSignalReachesTheCasesAndTheSweepReturns128PlusIt) {
   const TempDir tmp;
-  constexpr long kSteps = 100000;  // ~2.5 s a case, two at once
+  constexpr long kSteps = 80000;  // ~2 s a case, two at once
   const fs::path sweep = write_sweep(tmp.path(), 2, kSteps);
   const fs::path out = tmp / "out";
   const std::vector<fs::path> dirs = {case_dir(out, 1), case_dir(out, 2)};
@@ -480,7 +480,7 @@ TEST(SweepProcess, ASecondSweepOnTheSameOutIsRefusedAndTheFirstCompletes) {
 
 TEST(SweepProcess, SigtermReachesTheCasesTheSweepExits143AndTheNextSweepResumes) {
   const TempDir tmp;
-  constexpr long kSteps = 120000;  // ~3 s a case, two at once
+  constexpr long kSteps = 80000;  // ~2 s a case, two at once
   const fs::path sweep = write_sweep(tmp.path(), 2, kSteps);
   const fs::path out = tmp / "out";
   const std::vector<fs::path> dirs = {case_dir(out, 1), case_dir(out, 2)};

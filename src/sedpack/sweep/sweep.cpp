@@ -2,10 +2,12 @@
 //
 // Flow: load_sweep reads the sweep file, resolves the base config and builds every case's
 // config with the same parser as `sedpack run --set` (so a case that would be refused by
-// `sedpack run` is refused here, before anything runs). run_sweep then checks the case folders
-// already on disk (finished, interrupted, or holding another config's results), starts one
-// `sedpack run` child per case, at most `jobs` at once, and finally collects summary.json of
-// every case into results.csv, results_mean.csv and the figures (scripts/plot_sweep.py).
+// `sedpack run` is refused here, before anything runs). run_sweep then takes the output
+// folder's lock (DirLock), checks the case folders already on disk (finished, interrupted, or
+// holding another config's results), starts one `sedpack run` child per case, at most `jobs` at
+// once (each with SEDPACK_PARENT_PID in its environment, so it dies with the sweep), passes a
+// stop signal on to them, and finally collects summary.json of every case into results.csv,
+// results_mean.csv and the figures (scripts/plot_sweep.py).
 #include "sedpack/sweep/sweep.hpp"
 
 #include <fcntl.h>
@@ -422,23 +424,23 @@ class ChildEnvironment {
   std::vector<char*> pointers_;
 };
 
-/// Whether process `pid` has a handler installed for `sig` (the SigCgt mask of
-/// /proc/PID/status). A `sedpack run` catches its stop signals from its start; on the first one
-/// it may restore the default action, after which a second delivery would end it before its
-/// checkpoint is written. True when the mask cannot be read.
-bool catches_signal(pid_t pid, int sig) {
+/// The signals process `pid` has handlers installed for (SigCgt of /proc/PID/status: bit
+/// sig - 1), or nullopt when that cannot be read.
+std::optional<std::uint64_t> caught_signals(pid_t pid) {
   std::ifstream in(fmt::format("/proc/{}/status", pid));
-  if (!in) return true;
-  for (std::string line; std::getline(in, line);) {
+  for (std::string line; in && std::getline(in, line);) {
     if (line.rfind("SigCgt:", 0) != 0) continue;
     try {
-      const unsigned long long mask = std::stoull(line.substr(7), nullptr, 16);
-      return ((mask >> (sig - 1)) & 1ull) != 0;
+      return static_cast<std::uint64_t>(std::stoull(line.substr(7), nullptr, 16));
     } catch (const std::exception&) {
-      return true;
+      return std::nullopt;
     }
   }
-  return true;
+  return std::nullopt;
+}
+
+constexpr std::uint64_t signal_bit(int sig) {
+  return std::uint64_t{1} << (sig - 1);
 }
 
 /// A child's exit code that means it stopped on SIGINT, SIGTERM or SIGHUP (its checkpoint
@@ -977,7 +979,8 @@ int run_sweep(const SweepOptions& opt) {
     pid_t pid;
     std::size_t pos;
     Clock::time_point start;
-    bool signalled = false;  ///< the stop signal has been passed on to it
+    bool signalled = false;    ///< the stop signal has been passed on to it (or had reached it)
+    std::uint64_t caught = 0;  ///< every signal it has been seen with a handler for
   };
   std::vector<Running> running;
   std::size_t next = 0, finished = 0, failed = 0;
@@ -1079,15 +1082,24 @@ int run_sweep(const SweepOptions& opt) {
     if (stop_requested()) {
       // The stop signal goes to every running case once. A signal sent to the whole process
       // group (a terminal's Ctrl-C or hang-up, `kill -- -PGID`, a batch system signalling every
-      // process of the job) has reached the cases already, and one that restored the default
-      // action on it would be ended by a second delivery before its checkpoint is written: a
-      // case is signalled only while it still has a handler for the signal. A case started just
-      // before the stop that has not installed its handler yet gets it on a later pass.
+      // process of the job) has reached the cases already, and a case that restores the default
+      // action on its first stop signal would be ended by a second delivery before its
+      // checkpoint is written. So a case that was seen catching the signal and no longer does
+      // has had it and is left to finish; any other case gets it: one that still catches it
+      // (a second delivery to a handler that keeps catching is the same stop), and one never
+      // seen catching it (just started, or not a sedpack that handles it), whose default action
+      // then ends it.
       for (auto& r : running) {
-        if (!r.signalled && catches_signal(r.pid, stop_sig)) {
-          ::kill(r.pid, stop_sig);
-          r.signalled = true;
-        }
+        if (r.signalled) continue;
+        const auto now = caught_signals(r.pid);
+        const bool catching = !now || (*now & signal_bit(stop_sig)) != 0;
+        const bool had_handler = (r.caught & signal_bit(stop_sig)) != 0;
+        if (catching || !had_handler) ::kill(r.pid, stop_sig);
+        r.signalled = true;
+      }
+    } else {
+      for (auto& r : running) {
+        if (const auto now = caught_signals(r.pid)) r.caught |= *now;
       }
     }
     while (!stopping && running.size() < static_cast<std::size_t>(jobs) && next < todo.size()) {
