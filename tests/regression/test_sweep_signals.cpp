@@ -427,9 +427,12 @@ TEST(SweepStop, TheStopSignalReachesTheCasesAndTheSweepReturns128PlusIt) {
   }
   EXPECT_FALSE(fs::exists(out / "results.csv"));
 
-  // SIGTERM: passed on as SIGTERM (a case that does not handle it ends by its default action,
-  // one that does writes a checkpoint; either way it exits 143), and the sweep returns 143.
+  // SIGTERM and SIGHUP: passed on as they are (a case that does not handle one ends by its
+  // default action, one that does writes a checkpoint; either way it exits 128 + the signal),
+  // and the sweep returns 143 and 129.
   EXPECT_EQ(sweep_stopped_by(o, SIGTERM, dirs), 143);
+  for (const auto& d : dirs) EXPECT_FALSE(fs::exists(d / "summary.json")) << d;
+  EXPECT_EQ(sweep_stopped_by(o, SIGHUP, dirs), 129);
   for (const auto& d : dirs) EXPECT_FALSE(fs::exists(d / "summary.json")) << d;
 
   // Null / 0 counts as SIGINT.
