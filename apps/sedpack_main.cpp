@@ -1,12 +1,15 @@
-// sedpack: the command line (SPEC section 5). Parsing and validation happen here and in the
-// config layer; the engine receives only resolved parameter structs.
+// sedpack: the command line. Parsing and validation happen here and in the config layer; the
+// engine receives only resolved parameter structs.
 //
-// Exit codes: 0 success, 1 internal error, 2 bad input (config, CSV, command line),
-// 3 the simulation failed (non-finite state, runaway overlap, fluid solver failure), 130
-// interrupted (Ctrl-C).
+// Exit codes (kExitCodes below; README and docs/RELIABILITY.md): 0 success, 1 I/O or system
+// error (with the system's reason), 2 bad input (config, CSV, checkpoint, command line, a folder
+// in use), 3 the simulation failed (non-finite state, runaway overlap, a grain leaving the
+// domain, fluid solver failure), 128 + n stopped by signal n (SIGINT 130, SIGHUP 129, SIGTERM
+// 143) after writing a checkpoint.
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -37,15 +40,55 @@ using namespace sedpack;
 
 namespace {
 
-// The one piece of process-wide state: set by the SIGINT handler, polled by the run loop.
+// The one piece of process-wide state: set by the signal handler, polled by the run loop and
+// the sweep. g_signal holds the signal that asked to stop (0: none).
 std::atomic<bool> g_stop{false};
+std::atomic<int> g_signal{0};
 
-// The first Ctrl-C asks the run to stop at the end of its step and write a checkpoint; the
-// handler then restores the default action, so a second Ctrl-C ends the program at once (the
-// checkpoint on disk stays valid: it is only ever replaced by an atomic rename).
-extern "C" void on_sigint(int /*sig*/) {
+constexpr const char* kExitCodes =
+    "Exit codes: 0 ok; 1 I/O or system error (the reason is printed); 2 bad input (config, CSV,\n"
+    "checkpoint, command line, output folder in use); 3 the simulation failed (non-finite state,\n"
+    "runaway overlap, a grain left the domain, fluid solver failure; the last checkpoint is kept);\n"
+    "128+n stopped by signal n after writing a checkpoint (SIGHUP 129, SIGINT 130, SIGTERM 143).\n"
+    "SIGINT, SIGTERM and SIGHUP all stop a run at the end of its step with a checkpoint; a second\n"
+    "one ends the program at once (the checkpoint on disk stays valid).";
+
+// The first SIGINT, SIGTERM or SIGHUP asks the run to stop at the end of its step and write a
+// checkpoint (SIGTERM is what Slurm and other schedulers send before their kill); the handler
+// then restores the default action, so a second one ends the program at once (the checkpoint on
+// disk stays valid: it is only ever replaced by an atomic rename).
+extern "C" void on_stop_signal(int sig) {
+  int none = 0;
+  g_signal.compare_exchange_strong(none, sig);
   g_stop.store(true);
-  std::signal(SIGINT, SIG_DFL);
+  std::signal(sig, SIG_DFL);
+}
+
+void install_stop_handlers() {
+  for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = 0;
+    sigaction(sig, &sa, nullptr);
+  }
+}
+
+/// A `sedpack run` started by `sedpack sweep` (which sets SEDPACK_PARENT_PID to its own pid)
+/// stops with a checkpoint when the sweep dies, however it dies (SIGKILL included): the kernel
+/// sends SIGTERM at the parent's death, and a parent that is already gone is caught by getppid.
+void die_with_parent() {
+  const char* v = std::getenv(kParentPidVariable);
+  if (v == nullptr || *v == '\0') return;
+  char* end = nullptr;
+  const long pid = std::strtol(v, &end, 10);
+  if (end == v || *end != '\0' || pid <= 1) return;
+  ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+  if (::getppid() != static_cast<pid_t>(pid)) {
+    int none = 0;
+    g_signal.compare_exchange_strong(none, SIGTERM);
+    g_stop.store(true);
+  }
 }
 
 /// The config for a saved state: --config if given, else config.toml beside the CSV, else the
@@ -65,6 +108,7 @@ int cmd_run(const std::string& config, const std::string& out, const std::string
   RunOptions opt;
   opt.quiet = quiet;
   opt.stop = &g_stop;
+  opt.stop_signal = &g_signal;
   RunResult r;
   if (!resume.empty()) {
     // The checkpoint holds the config; a second one would be silently ignored.
@@ -82,7 +126,10 @@ int cmd_run(const std::string& config, const std::string& out, const std::string
     opt.out_dir = out;
     r = run_simulation(cfg, opt);
   }
-  if (r.reason == StopReason::Interrupted) return 130;
+  if (r.reason == StopReason::Interrupted) {
+    const int sig = g_signal.load();
+    return 128 + (sig != 0 ? sig : SIGINT);
+  }
   if (!quiet) {
     std::cout << fmt::format("{} after {:.4g} s simulated ({} steps, {:.1f} s wall); outputs in {}",
                              r.settled ? "settled" : "stopped unsettled", r.sim_time, r.steps,
@@ -238,8 +285,12 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   auto* render = app.add_subcommand("render", "Write PNG pictures of a run's final packing");
   render->add_option("dir", render_dir, "Run directory (holds particles.csv)")->required();
   render->add_option("--config", render_config, "Config (default: DIR/config.toml)");
-  render->add_option("--width", width, "Image width in pixels")->capture_default_str();
-  render->add_option("--height", height, "Image height in pixels")->capture_default_str();
+  render->add_option("--width", width, "Image width in pixels (16 to 16384)")
+      ->capture_default_str()
+      ->check(CLI::Range(16, 16384));
+  render->add_option("--height", height, "Image height in pixels (16 to 16384)")
+      ->capture_default_str()
+      ->check(CLI::Range(16, 16384));
   render->add_flag("-q,--quiet", quiet, "No file list");
 
   SweepOptions sweep_opt;
@@ -257,10 +308,26 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
                   "No runs: merge every case's summary.json into the tables and figures");
   sweep->add_flag("-q,--quiet", quiet, "No progress lines");
 
-  CLI11_PARSE(app, argc, argv);
-  std::signal(SIGINT, on_sigint);
+  app.footer(kExitCodes);
   try {
-    if (*run) return cmd_run(config, out, resume, sets, quiet);
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);  // 0
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // CLI11 prints what is wrong; a command-line mistake is bad input like any other: exit 2.
+    app.exit(e);
+    return 2;
+  }
+  install_stop_handlers();
+  try {
+    if (*run) {
+      die_with_parent();
+      return cmd_run(config, out, resume, sets, quiet);
+    }
     if (*analyze) return cmd_analyze(csv, config, analyze_out, sets, quiet);
     if (*sweep) {
       sweep_opt.sweep_file = sweep_file;
@@ -269,6 +336,7 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
         std::tie(sweep_opt.shard_index, sweep_opt.shard_count) = parse_shard(shard);
       sweep_opt.quiet = quiet;
       sweep_opt.stop = &g_stop;  // sedpack_binary left empty: the sweep uses /proc/self/exe
+      sweep_opt.stop_signal = &g_signal;
       return run_sweep(sweep_opt);
     }
     if (*render) return cmd_render(render_dir, render_config, width, height, quiet);

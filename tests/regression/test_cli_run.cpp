@@ -121,7 +121,10 @@ TEST(CliRun, FreshRunReplacesAnEarlierRunInTheSameFolder) {
   EXPECT_EQ(r.code, 3) << r.err;
   EXPECT_FALSE(fs::exists(out / "summary.json"));
   EXPECT_FALSE(fs::exists(out / "particles.csv"));
-  EXPECT_FALSE(fs::exists(out / "checkpoint.bin"));
+  // The checkpoint on disk is the failing run's own first one (written at its first series
+  // row, before the overlap ran away), and the message says so; the earlier run's is gone.
+  EXPECT_NE(r.err.find("the last good checkpoint (step "), std::string::npos) << r.err;
+  EXPECT_TRUE(fs::exists(out / "checkpoint.bin"));
 }
 
 // Issue 3 item 6: `--resume` continues bit for bit. 2N steps in one go equal N steps, then a

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -24,6 +25,7 @@
 #include "sedpack/engine/factory.hpp"
 #include "sedpack/io/atomic_file.hpp"
 #include "sedpack/io/contacts_csv.hpp"
+#include "sedpack/io/dir_lock.hpp"
 #include "sedpack/io/input_error.hpp"
 #include "sedpack/io/particles_csv.hpp"
 #include "sedpack/io/series.hpp"
@@ -38,6 +40,19 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
+
+std::string signal_name(int sig) {
+  switch (sig) {
+    case SIGINT:
+      return "SIGINT";
+    case SIGTERM:
+      return "SIGTERM";
+    case SIGHUP:
+      return "SIGHUP";
+    default:
+      return fmt::format("signal {}", sig);
+  }
+}
 
 const char* reason_name(StopReason r) {
   switch (r) {
@@ -329,7 +344,10 @@ class Driver {
           ds_.settle_since = -1.0;
         }
         const auto now = Clock::now();
-        if (seconds(now - last_ckpt) >= cfg_.run.checkpoint_interval) {
+        // The first checkpoint at the first series row, then one per checkpoint_interval: a
+        // job killed (or stopped by SIGKILL after its scheduler's SIGTERM) early still has a
+        // state to resume from.
+        if (ckpt_step_ < 0 || seconds(now - last_ckpt) >= cfg_.run.checkpoint_interval) {
           write_checkpoint(dir, cfg_, ds_, ds_.wall_before + seconds(now - t0), e_);
           last_ckpt = now;
           ckpt_step_ = e_.steps();
@@ -354,10 +372,12 @@ class Driver {
     r.wall_seconds = wall;
     r.n_grains = static_cast<std::int64_t>(e_.grains().size());
     if (reason == StopReason::Interrupted) {
-      opt_.log(
-          fmt::format("interrupted at t = {:.6g} s (step {}): checkpoint written; continue "
-                      "with `sedpack run --resume {}`",
-                      e_.time(), e_.steps(), dir.string()));
+      const int sig = opt_.stop_signal != nullptr ? opt_.stop_signal->load() : 0;
+      opt_.log(fmt::format("{} at t = {:.6g} s (step {}): checkpoint written; continue "
+                           "with `sedpack run --resume {}`",
+                           sig != 0 ? fmt::format("stopped by {}", signal_name(sig))
+                                    : std::string("interrupted"),
+                           e_.time(), e_.steps(), dir.string()));
       return r;
     }
     write_outputs(r, frames);
@@ -416,14 +436,16 @@ class Driver {
     // makes, so that analysing particles.csv later reproduces this summary exactly (the engine's
     // list comes from its own pair list and overlap evaluation, which need not agree with the
     // analysis's contact finder on borderline pairs).
+    // The state first, then the analysis of it: should the analysis fail, the final state is
+    // on disk (and in the checkpoint written just before).
     const ContactList contacts = e_.contact_network();
-    const ContactList geometric = find_contacts(g, box, cfg_.contact.normal_stiffness);
-    const AnalysisResult a = analyze_packing(g, geometric, box, cfg_.analysis);
     write_particles_csv(g, dir / "particles.csv");
     write_contacts_csv(g, contacts, dir / "contacts.csv");
-    write_profile_csv(a, dir / "profile.csv");
     write_extended_xyz(g, box, dir / "packing.xyz", e_.time());
     frames.write(g, e_.time());
+    const ContactList geometric = find_contacts(g, box, cfg_.contact.normal_stiffness);
+    const AnalysisResult a = analyze_packing(g, geometric, box, cfg_.analysis);
+    write_profile_csv(a, dir / "profile.csv");
     nlohmann::json j = analysis_to_json(a);
     j["settled"] = r.settled;
     j["stop_reason"] = reason_name(r.reason);
@@ -491,6 +513,7 @@ RunResult run_simulation(const Config& cfg, const RunOptions& options) {
   // grains is an input error, and a rejected run must leave no output folder behind.
   Grains g = make_initial_state(cfg);
   fs::create_directories(options.out_dir);
+  const DirLock lock = DirLock::acquire(options.out_dir, "run");
   remove_previous_outputs(options.out_dir);
   DriverState ds;
   const TimeStepInfo ts = auto_time_step(g, cfg.contact, cfg.run.steps_per_collision);
@@ -637,6 +660,7 @@ RunResult resume_simulation(const fs::path& dir, const std::vector<std::string>&
   }
   set_threads(cfg);
   options.out_dir = dir;
+  const DirLock lock = DirLock::acquire(dir, "run");
   const auto go = [&](auto e) {
     read_checkpoint_engine(e, ar, name);
     supersede_outputs(dir);

@@ -15,8 +15,11 @@ namespace sedpack {
 struct RunOptions {
   std::filesystem::path out_dir = "out";
   bool quiet = false;
-  /// Set asynchronously (SIGINT): the run writes a checkpoint and returns as interrupted.
+  /// Set asynchronously (SIGINT, SIGTERM, SIGHUP): the run writes a checkpoint and returns as
+  /// interrupted.
   const std::atomic<bool>* stop = nullptr;
+  /// The signal that set `stop` (0 or null: none known), named in the log line.
+  const std::atomic<int>* stop_signal = nullptr;
   /// Where informational and warning lines go (default: stderr).
   std::function<void(const std::string&)> log;
 };

@@ -3,10 +3,19 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
 #include <fstream>
+#include <string>
 #include <stdexcept>
 
 namespace sedpack {
+
+namespace {
+std::string reason(int err) {
+  return err != 0 ? std::string(std::strerror(err)) : std::string("unknown I/O error");
+}
+}  // namespace
 
 void write_file_atomically(const std::filesystem::path& dest,
                            const std::function<void(std::ostream&)>& fill) {
@@ -14,14 +23,23 @@ void write_file_atomically(const std::filesystem::path& dest,
   const fs::path tmp = dest.string() + fmt::format(".tmp.{}", ::getpid());
   try {
     {
+      errno = 0;
       std::ofstream os(tmp, std::ios::binary | std::ios::trunc);
       if (!os) {
-        throw std::runtime_error(fmt::format("cannot open '{}' for writing", tmp.string()));
+        throw std::runtime_error(
+            fmt::format("cannot open '{}' for writing: {}", tmp.string(), reason(errno)));
       }
       fill(os);
       os.flush();
       if (!os) {
-        throw std::runtime_error(fmt::format("write to '{}' failed", tmp.string()));
+        // errno is the failing write's (ENOSPC for a full disk, EDQUOT, EIO, ...).
+        throw std::runtime_error(fmt::format("write to '{}' failed: {} (the previous '{}' is kept)",
+                                             tmp.string(), reason(errno), dest.string()));
+      }
+      os.close();
+      if (!os) {
+        throw std::runtime_error(fmt::format("closing '{}' failed: {} (the previous '{}' is kept)",
+                                             tmp.string(), reason(errno), dest.string()));
       }
     }
     fs::rename(tmp, dest);

@@ -269,26 +269,25 @@ FrameWriter::FrameWriter(std::filesystem::path run_dir, bool resume, double resu
   for (const Entry& e : entries_) next_index_ = std::max(next_index_, e.index + 1);
 }
 
-void FrameWriter::drop_entries_from(double time) {
-  // stable_partition (not remove_if) so the dropped entries are still intact for their files.
-  const auto stale = std::stable_partition(entries_.begin(), entries_.end(),
-                                           [&](const Entry& e) { return e.time < time; });
-  for (auto it = stale; it != entries_.end(); ++it) {
-    if (it->index >= 0) {
-      std::error_code ec;
-      std::filesystem::remove(run_dir_ / it->file, ec);
-    }
-  }
-  entries_.erase(stale, entries_.end());
-}
-
 void FrameWriter::write(const Grains& g, double time) {
-  drop_entries_from(time);
+  // The new frame's file first: if it cannot be written (a full disk), the list and frames.pvd
+  // stay as they were. The frames it replaces leave the list, then the .pvd is rewritten, and
+  // only then are their files removed, so frames.pvd never names a file that is gone.
   Entry e{time, frame_name(next_index_), next_index_};
   write_vtu(g, run_dir_ / e.file, encoding_, time);
   ++next_index_;
+  const auto stale = std::stable_partition(entries_.begin(), entries_.end(),
+                                           [&](const Entry& x) { return x.time < time; });
+  std::vector<Entry> dropped(stale, entries_.end());
+  entries_.erase(stale, entries_.end());
   entries_.push_back(std::move(e));
   write_pvd();
+  for (const Entry& d : dropped) {
+    if (d.index >= 0) {
+      std::error_code ec;
+      std::filesystem::remove(run_dir_ / d.file, ec);
+    }
+  }
 }
 
 void FrameWriter::write_pvd() const {

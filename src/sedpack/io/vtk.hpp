@@ -65,7 +65,6 @@ class FrameWriter {
   [[nodiscard]] std::filesystem::path pvd_path() const { return run_dir_ / "frames.pvd"; }
 
  private:
-  void drop_entries_from(double time);
   void write_pvd() const;
 
   std::filesystem::path run_dir_;
