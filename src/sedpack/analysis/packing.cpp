@@ -15,6 +15,7 @@
 #include "sedpack/contact/oriented.hpp"
 #include "sedpack/contact/perram_wertheim.hpp"
 #include "sedpack/io/atomic_file.hpp"
+#include "sedpack/neighbor/cell_index.hpp"
 
 namespace sedpack {
 
@@ -362,22 +363,17 @@ ContactList find_contacts(const Grains& g, const PeriodicXY& box, double normal_
   // are capped (bigger cells stay correct, only slower) so sparse or tall states stay O(N) in
   // memory.
   const double cs = 2.0 * rb;
-  const auto cap =
-      static_cast<std::int64_t>(std::ceil(std::sqrt(4.0 * static_cast<double>(n)))) + 8;
-  const std::int64_t nx =
-      std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(box.lx / cs)), 1, cap);
-  const std::int64_t ny =
-      std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(box.ly / cs)), 1, cap);
+  const double cap = std::ceil(std::sqrt(4.0 * static_cast<double>(n))) + 8.0;
+  const std::int64_t nx = cell_count(box.lx, cs, cap);
+  const std::int64_t ny = cell_count(box.ly, cs, cap);
   const double max_cells = 4.0 * static_cast<double>(n) + 64.0;
   const double csz =
       std::max(cs, (zmax - zmin) / std::max(1.0, max_cells / static_cast<double>(nx * ny)));
   const auto nz = static_cast<std::int64_t>(std::floor((zmax - zmin) / csz)) + 1;
   const double wx = box.lx / static_cast<double>(nx), wy = box.ly / static_cast<double>(ny);
   const auto cell_coords = [&](const Vec3& c) {
-    const auto ix = std::min<std::int64_t>(static_cast<std::int64_t>(c.x() / wx), nx - 1);
-    const auto iy = std::min<std::int64_t>(static_cast<std::int64_t>(c.y() / wy), ny - 1);
-    const auto iz = std::min<std::int64_t>(static_cast<std::int64_t>((c.z() - zmin) / csz), nz - 1);
-    return std::array<std::int64_t, 3>{ix, iy, iz};
+    return std::array<std::int64_t, 3>{clamped_cell(c.x() / wx, nx), clamped_cell(c.y() / wy, ny),
+                                       clamped_cell((c.z() - zmin) / csz, nz)};
   };
   const auto cell_id = [&](std::int64_t ix, std::int64_t iy, std::int64_t iz) {
     return static_cast<std::size_t>((iz * ny + iy) * nx + ix);

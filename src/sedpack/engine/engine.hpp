@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <limits>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -54,6 +55,9 @@ struct EngineSettings {
   double skin = 4e-4;              ///< [m] Verlet skin
   double floor_z = 0.0;            ///< [m] the floor plane (always a contact surface)
   double max_overlap_ratio = 0.5;  ///< stop when an overlap exceeds this fraction of a
+  /// [m] a grain whose |z| reaches this has left the domain: the run stops (SimulationError)
+  /// before the pair list is rebuilt over an absurd extent.
+  double z_limit = std::numeric_limits<double>::infinity();
 };
 
 /// Contact time of the linear spring-dashpot and the time step "auto" (SPEC section 3): the
@@ -796,7 +800,8 @@ class Engine {
     }
     q.normalize();
     g_.w[k] = rotate(q, L.cwiseQuotient(I));
-    return g_.x[k].allFinite() && g_.v[k].allFinite() && L.allFinite();
+    return g_.x[k].allFinite() && g_.v[k].allFinite() && L.allFinite() &&
+           std::abs(g_.x[k].z()) < s_.z_limit;
   }
 
   /// kick(hk), then drift(hd), per grain in one pass; also returns pairs_.stale() of the new
@@ -877,6 +882,12 @@ class Engine {
         if (!g_.x[k].allFinite() || !g_.v[k].allFinite() || !g_.angmom[k].allFinite()) {
           throw SimulationError("non-finite state of grain id " + std::to_string(g_.id[k]) +
                                 " at step " + std::to_string(steps_ + 1));
+        }
+        if (!(std::abs(g_.x[k].z()) < s_.z_limit)) {
+          throw SimulationError("grain id " + std::to_string(g_.id[k]) + " left the domain (z = " +
+                                std::to_string(g_.x[k].z()) + " m, limit " +
+                                std::to_string(s_.z_limit) + " m) at step " +
+                                std::to_string(steps_ + 1));
         }
       }
     }

@@ -1,5 +1,7 @@
 #include "sedpack/engine/factory.hpp"
 
+#include <algorithm>
+
 #include "sedpack/config/config.hpp"
 
 namespace sedpack {
@@ -13,6 +15,9 @@ EngineSettings make_engine_settings(const Config& cfg, double dt) {
   s.viscosity = cfg.fluid.viscosity;
   s.drag_area = cfg.fluid.drag_area;
   s.skin = cfg.run.skin * cfg.particles.equivalent_radius;
+  // 100 columns: far beyond any grain of a valid state (an initial CSV may reach 10 columns,
+  // setup/initial_state.cpp), so only a diverging grain meets it.
+  s.z_limit = 100.0 * std::max(cfg.domain.height, cfg.fluid.column_height);
   return s;
 }
 

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "sedpack/contact/capsule.hpp"
+#include "sedpack/neighbor/cell_index.hpp"
 
 namespace sedpack {
 
@@ -71,15 +72,26 @@ PairVec cell_list_pairs(const Grains& g, const PeriodicXY& box, const PairShapes
     zmax = std::max(zmax, g.x[k].z());
   }
   const double reach = 2.0 * rmax + skin;
-  const int nx = std::max(1, static_cast<int>(std::floor(box.lx / reach)));
-  const int ny = std::max(1, static_cast<int>(std::floor(box.ly / reach)));
-  const int nz = std::max(1, static_cast<int>(std::floor((zmax - zmin) / reach)) + 1);
+  // Cells of side >= reach; at most about 4n + 64 of them in all (neighbor/cell_index.hpp), so
+  // a sparse or very tall state (a grain far above the bed) costs O(n) memory, never an
+  // overflow. Below the caps the grid is the plain one of side reach. The list is the same for
+  // any grid: candidates are tested exactly, and each grain's partners are sorted.
+  const double max_cells = 4.0 * static_cast<double>(n) + 64.0;
+  const double span = zmax - zmin;
+  const int nx = static_cast<int>(cell_count(box.lx, reach, std::sqrt(max_cells)));
+  const int ny = static_cast<int>(cell_count(box.ly, reach, std::sqrt(max_cells)));
+  const double z_cap = max_cells / (static_cast<double>(nx) * ny);
+  const double nz_plain = std::floor(span / reach) + 1.0;
+  const bool z_capped = !(nz_plain <= z_cap);
+  const int nz = static_cast<int>(z_capped ? std::max(2.0, std::floor(z_cap)) : nz_plain);
+  // Height of a cell: reach, or span / (nz - 1) > reach when the cap applies.
+  const double cz = z_capped ? span / (nz - 1) : reach;
   const double cx = box.lx / nx, cy = box.ly / ny;
   const auto cell_of = [&](const Vec3& p, int& ix, int& iy, int& iz) {
     const Vec3 w = box.wrap(p);
-    ix = std::min(nx - 1, static_cast<int>(w.x() / cx));
-    iy = std::min(ny - 1, static_cast<int>(w.y() / cy));
-    iz = std::min(nz - 1, static_cast<int>((p.z() - zmin) / reach));
+    ix = static_cast<int>(clamped_cell(w.x() / cx, nx));
+    iy = static_cast<int>(clamped_cell(w.y() / cy, ny));
+    iz = static_cast<int>(clamped_cell((p.z() - zmin) / cz, nz));
   };
   const std::size_t ncell = static_cast<std::size_t>(nx) * ny * nz;
   std::vector<std::int32_t> cell(n), start(ncell + 1, 0), items(n);
