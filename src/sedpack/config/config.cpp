@@ -32,6 +32,12 @@ namespace fs = std::filesystem;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr std::int64_t kInt64Max = std::numeric_limits<std::int64_t>::max();
 constexpr std::int64_t kIntMax = std::numeric_limits<int>::max();
+constexpr std::int64_t kMaxThreads = 1024;
+
+// Plausibility bounds (plausibility_check; docs/CONFIG.md).
+constexpr double kMinEquivalentRadius = 1e-6;  // [m]
+constexpr double kMaxDiameters = 1e4;          // box sides in grain diameters
+constexpr double kMaxProfileBinsOverColumn = 1e6;
 
 constexpr std::array<std::string_view, 7> kSections = {"domain", "particles", "contact", "fluid",
                                                        "run",    "analysis",  "output"};
@@ -297,7 +303,8 @@ void apply_key(Config& c, const std::string& key, const toml::node& n, const Sit
   } else if (key == "run.steps_per_collision") {
     c.run.steps_per_collision = static_cast<int>(read_integer(n, key, site, 5, kIntMax));
   } else if (key == "run.threads") {
-    c.run.threads = static_cast<int>(read_integer(n, key, site, 0, kIntMax));
+    // More threads than any machine sedpack runs on has cores (libgomp cannot start 1e5).
+    c.run.threads = static_cast<int>(read_integer(n, key, site, 0, kMaxThreads));
   } else if (key == "run.skin") {
     c.run.skin = read_number(n, key, site, kPositive, "fraction of r_v");
   } else if (key == "run.settle_force_ratio") {
@@ -474,6 +481,93 @@ Override parse_override(const std::string& key_equals_value) {
 // Cross-checks between keys
 // ----------------------------------------------------------------------------------------------
 
+// Unit slips and values that pass their key's range but make no sense together (docs/CONFIG.md,
+// "Plausibility checks"). Each refusal says which keys disagree and by how much.
+void plausibility_check(const Config& c, const Spheroid& shape, const Site& site) {
+  const double rv = c.particles.equivalent_radius;
+  const double d = 2.0 * rv;
+  // Grains below a micrometre are outside the model (Brownian motion and surface forces, which
+  // it does not have, dominate there); and a cell grid over a box of more than 1e4 grain
+  // diameters is no packing study (a unit slip, metres for centimetres).
+  if (rv < kMinEquivalentRadius) {
+    fail(site, fmt::format("particles.equivalent_radius = {} m is below {} m: grains that small "
+                           "are outside the model (Brownian motion and surface forces dominate); "
+                           "is it in metres?",
+                           rv, kMinEquivalentRadius));
+  }
+  for (const auto& [key, v] : {std::pair<const char*, double>{"domain.width", c.domain.width},
+                               {"domain.height", c.domain.height},
+                               {"fluid.column_height", c.fluid.column_height}}) {
+    if (v > kMaxDiameters * d) {
+      fail(site, fmt::format("{} = {} m is more than {:g} grain diameters (2 * "
+                             "particles.equivalent_radius = {} m): is it in metres?",
+                             key, v, kMaxDiameters, d));
+    }
+  }
+  const bool random = c.particles.initial == "random";
+  const double column = std::max(c.domain.height, c.fluid.column_height);
+  const double area = c.domain.width * c.domain.width;
+  // The base layer is a saturated random layer: about one grain per footprint, at most
+  // area / (pi a^2) (every grain upright).
+  if (random && c.domain.base == BaseKind::RandomLayer) {
+    const double n_base = area / (kPi * shape.a * shape.a);
+    const double limit = std::max(100.0 * static_cast<double>(c.particles.count), 1e5);
+    if (n_base > limit) {
+      fail(site, fmt::format("domain.width = {} m needs a base layer of up to {:.3g} fixed grains "
+                             "under particles.count = {} mobile ones (refused above {:.3g}): is "
+                             "domain.width in metres?",
+                             c.domain.width, n_base, c.particles.count, limit));
+    }
+  }
+  // Contacts: the head-on overlap of two grains meeting at the fastest speed they can reach
+  // (free fall over the column, capped by the Stokes terminal speed of the equivalent sphere in
+  // a viscous fluid) is v sqrt(m* / k_n), m* = m / 2; above the minor semi-axis a the grains
+  // pass through each other. And a grain resting under its own buoyant weight alone should not
+  // sink more than 5 % of a into its support.
+  const double m = c.particles.density * shape.volume();
+  const double g_eff = c.fluid.gravity * std::abs(1.0 - c.fluid.density / c.particles.density);
+  const double k = c.contact.normal_stiffness;
+  double v = std::sqrt(2.0 * g_eff * column);
+  if (c.fluid.viscosity > 0.0) {
+    v = std::min(v, std::abs(c.particles.density - c.fluid.density) * c.fluid.gravity * d * d /
+                        (18.0 * c.fluid.viscosity));
+  }
+  const double impact = v * std::sqrt(0.5 * m / k);
+  if (impact > shape.a) {
+    fail(site, fmt::format("grains would meet at up to {:.3g} m/s (fluid.gravity = {} m/s^2 over "
+                           "the {} m column) and overlap by {:.3g} m, more than their minor "
+                           "semi-axis a = {:.3g} m: lower fluid.gravity or raise "
+                           "contact.normal_stiffness",
+                           v, c.fluid.gravity, column, impact, shape.a));
+  }
+  const double sag = m * g_eff / k;
+  if (sag > 0.05 * shape.a) {
+    fail(site, fmt::format("a grain's buoyant weight alone would press it {:.3g} m into its "
+                           "support, more than 5 % of a = {:.3g} m: contact.normal_stiffness = {} "
+                           "N/m is too soft for fluid.gravity = {} m/s^2",
+                           sag, shape.a, k, c.fluid.gravity));
+  }
+  // Analysis: the profile's bins over the column, and a slab inside it.
+  if (column / c.analysis.profile_bin > kMaxProfileBinsOverColumn) {
+    fail(site, fmt::format("analysis.profile_bin = {} m would cut the {} m column into more than "
+                           "{:g} bins: is it in metres?",
+                           c.analysis.profile_bin, column, kMaxProfileBinsOverColumn));
+  }
+  if (c.analysis.slab && random) {
+    const auto [lo, hi] = *c.analysis.slab;
+    if (hi <= 0.0 || lo >= column) {
+      fail(site, fmt::format("analysis.slab = [{}, {}] m lies outside the column [0, {}] m: is it "
+                             "in metres?",
+                             lo, hi, column));
+    }
+  }
+  if (c.analysis.slab_thickness > column) {
+    fail(site, fmt::format("analysis.slab_thickness = {} m is thicker than the {} m column: is it "
+                           "in metres?",
+                           c.analysis.slab_thickness, column));
+  }
+}
+
 void cross_check(const Config& c, const Site& site) {
   const Spheroid shape =
       Spheroid::from_equivalent_radius(c.particles.equivalent_radius, c.particles.aspect_ratio);
@@ -506,6 +600,7 @@ void cross_check(const Config& c, const Site& site) {
                      "(b = r_v * alpha^(-2/3) = {} m)",
                      c.domain.height, 2.0 * b, b));
   }
+  plausibility_check(c, shape, site);
 }
 
 // Site for a cross-check message: where the first of `keys` was set, else the source as a whole.

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <stdexcept>
+#include <string>
 
 #include "sedpack/config/params.hpp"
 #include "sedpack/contact/periodic.hpp"
@@ -69,6 +70,19 @@ void add_random_fill(Grains& g, SequentialPlacer& placer, std::int64_t count, co
 /// the settled bed: 1.62x on two threads in placement order, 1.85x bottom-up; docs/PERFORMANCE.md,
 /// fourth round). Grains that touch are also close in memory.
 void number_bottom_up(Grains& g, std::size_t first);
+
+/// Bounds on an initial state read from a CSV (validate_initial_state).
+inline constexpr double kMaxLateralWidths = 1e3;  ///< |x|, |y| in box widths
+inline constexpr double kMaxColumns = 10.0;       ///< z in columns above the floor
+inline constexpr double kMaxInitialOverlap = 0.1;  ///< overlap / minor semi-axis
+
+/// Refuses (SetupError naming `file` and the grain id) a state that the engine could not run
+/// sensibly: a grain too long for the periodic box (4 b > domain.width), a centre more than
+/// kMaxLateralWidths widths away laterally, below the floor or above kMaxColumns columns, a
+/// speed or tip speed at which a head-on contact would overlap by more than the minor
+/// semi-axis, an overlap above kMaxInitialOverlap of the minor semi-axis, or a height span
+/// that analysis.profile_bin would cut into more than 1e6 bins.
+void validate_initial_state(const Grains& g, const Config& cfg, const std::string& file);
 
 /// The whole initial state of a run from its config: base layer (or none) and random fill, or the
 /// CSV named by particles.initial (which then holds every grain, fixed ones too, in the file's
