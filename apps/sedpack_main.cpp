@@ -92,15 +92,54 @@ void die_with_parent() {
 }
 
 /// The config for a saved state: --config if given, else config.toml beside the CSV, else the
-/// defaults (with a warning: the box width matters for the periodic images).
+/// defaults when --set gives domain.width. Without any of these the state is refused: the box
+/// width sets the periodic images and every solid fraction, and a default box for another
+/// run's grains gives wrong numbers that look right.
 Config config_for_state(const fs::path& csv, const std::string& config_file,
                         const std::vector<std::string>& sets) {
   if (!config_file.empty()) return load_config(config_file, sets);
   const fs::path beside = csv.parent_path() / "config.toml";
   if (fs::exists(beside)) return load_config(beside, sets);
+  const bool width_given = std::any_of(sets.begin(), sets.end(), [](const std::string& s) {
+    return s.rfind("domain.width=", 0) == 0 || s.rfind("domain.width =", 0) == 0;
+  });
+  if (!width_given) {
+    throw ConfigError(fmt::format(
+        "no --config and no config.toml beside {}: the state's box width is needed (give "
+        "--config FILE, or --set domain.width=W to use the defaults for the rest)",
+        csv.string()));
+  }
   std::cerr << "warning: no --config and no config.toml beside " << csv
-            << ": using the default config (domain.width = 0.1 m)\n";
+            << ": using the default config with the --set values\n";
   return parse_config("", "(defaults)", fs::current_path(), sets);
+}
+
+/// Unit-slip checks of a saved state against its box (analyze, render): a grain outside the
+/// box laterally is refused (the file is not in the box's units); grains that fill only a small
+/// part of the box's width get a loud warning.
+void check_state_fits_box(const Grains& g, const PeriodicXY& box, const fs::path& csv) {
+  double lo_x = HUGE_VAL, hi_x = -HUGE_VAL, lo_y = HUGE_VAL, hi_y = -HUGE_VAL;
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const Vec3& x = g.x[k];
+    const double tol = 1e-9 * box.lx;
+    if (x.x() < -tol || x.x() > box.lx + tol || x.y() < -tol || x.y() > box.ly + tol) {
+      throw InputError(fmt::format(
+          "{}: grain id {} at (x, y) = ({}, {}) m lies outside the periodic box [0, {}) m "
+          "(domain.width of the config): is the config the run's own?",
+          csv.string(), g.id[k], x.x(), x.y(), box.lx));
+    }
+    lo_x = std::min(lo_x, x.x() - g.shape[k].b);
+    hi_x = std::max(hi_x, x.x() + g.shape[k].b);
+    lo_y = std::min(lo_y, x.y() - g.shape[k].b);
+    hi_y = std::max(hi_y, x.y() + g.shape[k].b);
+  }
+  if (g.size() >= 20 && hi_x - lo_x < 0.5 * box.lx && hi_y - lo_y < 0.5 * box.ly) {
+    std::cerr << fmt::format(
+        "WARNING: the {} grains of {} span only {:.3g} x {:.3g} m of the {:.3g} m box: the "
+        "solid fractions will be far too low unless the box really is that wide (check "
+        "domain.width)\n",
+        g.size(), csv.string(), hi_x - lo_x, hi_y - lo_y, box.lx);
+  }
 }
 
 int cmd_run(const std::string& config, const std::string& out, const std::string& resume,
@@ -145,11 +184,17 @@ int cmd_analyze(const std::string& csv, const std::string& config, std::string o
   if (out.empty()) out = (fs::path(csv).parent_path() / "analysis").string();
   // Read before creating anything: a malformed CSV leaves no output folder behind.
   const Grains g = read_particles_csv(csv, cfg.particles.density);
-  fs::create_directories(out);
   const PeriodicXY box{cfg.domain.width, cfg.domain.width};
+  check_state_fits_box(g, box, csv);
+  fs::create_directories(out);
   const ContactList contacts = find_contacts(g, box, cfg.contact.normal_stiffness);
   const AnalysisResult a = analyze_packing(g, contacts, box, cfg.analysis);
   nlohmann::json j = analysis_to_json(a);
+  const std::string empty_slab = empty_slab_warning(a);
+  if (!empty_slab.empty()) {
+    std::cerr << "WARNING: " << empty_slab << "\n";
+    j["warnings"] = nlohmann::json::array({empty_slab});
+  }
   j["source"] = csv;
   j["config"] = config_to_json(cfg);
   write_file_atomically(fs::path(out) / "summary.json",
@@ -234,6 +279,7 @@ int cmd_render(const std::string& dir, const std::string& config, int width, int
   const Config cfg = config_for_state(csv, config, {});
   const Grains g = read_particles_csv(csv, cfg.particles.density);
   const PeriodicXY box{cfg.domain.width, cfg.domain.width};
+  check_state_fits_box(g, box, csv);
   std::optional<std::array<double, 2>> slab = cfg.analysis.slab;
   const fs::path summary = fs::path(dir) / "summary.json";
   if (!slab && fs::exists(summary)) {

@@ -69,6 +69,11 @@ struct AnalysisResult {
 [[nodiscard]] ContactList find_contacts(const Grains& g, const PeriodicXY& box,
                                         double normal_stiffness, double floor_z = 0.0);
 
+/// A warning when the slab holds no grain centre (an explicit analysis.slab off the bed: its
+/// Phi = 0 is not a measurement); empty otherwise. Written to stderr and to summary.json's
+/// "warnings".
+[[nodiscard]] std::string empty_slab_warning(const AnalysisResult& r);
+
 /// summary.json fields (SPEC section 5 names); NaN and nullopt become null.
 [[nodiscard]] nlohmann::json analysis_to_json(const AnalysisResult& r);
 

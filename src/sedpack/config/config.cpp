@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
@@ -388,12 +389,61 @@ std::string_view section_of(std::string_view key) {
   return key.substr(0, key.find('.'));
 }
 
-// The valid key closest to `key` ("section.leaf" or a bare leaf): a leaf that exists in another
-// section scores 1, otherwise the edit distance of the whole key or of the leaf within its section.
+// Names researchers type for the keys: the paper's symbols and other codes' names.
+constexpr std::array<std::pair<std::string_view, std::string_view>, 22> kKeyAliases = {{
+    {"eta", "fluid.viscosity"},
+    {"mu_f", "fluid.viscosity"},
+    {"mu", "contact.friction"},
+    {"mu_s", "contact.friction"},
+    {"alpha", "particles.aspect_ratio"},
+    {"aspect", "particles.aspect_ratio"},
+    {"e", "contact.restitution"},
+    {"cor", "contact.restitution"},
+    {"kn", "contact.normal_stiffness"},
+    {"k_n", "contact.normal_stiffness"},
+    {"stiffness", "contact.normal_stiffness"},
+    {"kt", "contact.tangential_stiffness_ratio"},
+    {"dt", "run.time_step"},
+    {"timestep", "run.time_step"},
+    {"r", "particles.equivalent_radius"},
+    {"rv", "particles.equivalent_radius"},
+    {"radius", "particles.equivalent_radius"},
+    {"n", "particles.count"},
+    {"number", "particles.count"},
+    {"g", "fluid.gravity"},
+    {"nthreads", "run.threads"},
+    {"box", "domain.width"},
+}};
+
+// The valid key closest to `key` ("section.leaf" or a bare leaf), in this order: a known alias
+// of the leaf (eta -> fluid.viscosity; rho -> the section's density); a key of the same section
+// (then of any section) whose leaf starts with the given one (particles.aspect ->
+// particles.aspect_ratio); else the smallest edit distance, where a leaf that exists in another
+// section scores 1.
 std::string closest_key(std::string_view key) {
   const bool dotted = key.find('.') != std::string_view::npos;
   const std::string_view leaf = dotted ? leaf_of(key) : key;
   const std::string_view section = dotted ? section_of(key) : std::string_view();
+  std::string lower(leaf);
+  for (char& ch : lower) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (lower == "rho" || lower == "rho_p" || lower == "rho_f") {
+    const std::string sec = lower == "rho_f"   ? "fluid"
+                            : lower == "rho_p" ? "particles"
+                                               : std::string(section);
+    if (is_key(sec + ".density")) return sec + ".density";
+    return "particles.density";
+  }
+  for (const auto& [alias, target] : kKeyAliases) {
+    if (lower == alias) return std::string(target);
+  }
+  if (leaf.size() >= 3) {
+    for (const bool same_section : {true, false}) {
+      for (const auto& k : config_keys()) {
+        if (same_section && dotted && section_of(k) != section) continue;
+        if (leaf_of(k).rfind(leaf, 0) == 0) return k;
+      }
+    }
+  }
   std::string best;
   std::size_t best_score = std::numeric_limits<std::size_t>::max();
   for (const auto& k : config_keys()) {

@@ -446,7 +446,10 @@ class Driver {
     const ContactList geometric = find_contacts(g, box, cfg_.contact.normal_stiffness);
     const AnalysisResult a = analyze_packing(g, geometric, box, cfg_.analysis);
     write_profile_csv(a, dir / "profile.csv");
+    const std::string empty_slab = empty_slab_warning(a);
+    if (!empty_slab.empty()) opt_.log("WARNING: " + empty_slab);
     nlohmann::json j = analysis_to_json(a);
+    if (!empty_slab.empty()) j["warnings"] = nlohmann::json::array({empty_slab});
     j["settled"] = r.settled;
     j["stop_reason"] = reason_name(r.reason);
     j["sim_time"] = r.sim_time;
@@ -499,6 +502,51 @@ void remove_previous_outputs(const fs::path& dir) {
   }
 }
 
+/// Checks of a config against this machine, before anything is allocated: the memory the
+/// grains need (an estimate of 4 KB per grain, engine and setup together, measured ~1.5 KB for
+/// the engine alone; docs/PERFORMANCE.md) against the physical memory, refused above 90 %; more
+/// threads than cores is a warning (the results are the same, only slower).
+void check_against_machine(const Config& cfg, const std::function<void(const std::string&)>& log) {
+  const int cores = omp_get_num_procs();
+  if (cfg.run.threads > cores) {
+    log(fmt::format("warning: run.threads = {} is more than the {} cores of this machine: the "
+                    "results are the same, but the run is slower",
+                    cfg.run.threads, cores));
+  }
+  if (cfg.particles.initial != "random") return;  // a CSV's size bounds its grains
+  const Spheroid shape =
+      Spheroid::from_equivalent_radius(cfg.particles.equivalent_radius, cfg.particles.aspect_ratio);
+  const double base = cfg.domain.base == BaseKind::RandomLayer
+                          ? cfg.domain.width * cfg.domain.width / (kPi * shape.a * shape.a)
+                          : 0.0;
+  const double need = 4096.0 * (static_cast<double>(cfg.particles.count) + base);
+  const double have = static_cast<double>(::sysconf(_SC_PHYS_PAGES)) *
+                      static_cast<double>(::sysconf(_SC_PAGE_SIZE));
+  if (have > 0 && need > 0.9 * have) {
+    throw InputError(fmt::format(
+        "particles.count = {} grains (and up to {:.3g} in the base layer) need about {:.3g} GB of "
+        "memory (4 KB per grain); this machine has {:.3g} GB",
+        cfg.particles.count, base, need / 1e9, have / 1e9));
+  }
+}
+
+/// output.frame_interval against the time step: at most 1e5 frames per run (one per step at the
+/// most), so a unit slip cannot fill the disk with frame files.
+void check_frame_count(const Config& cfg, double dt) {
+  if (!(cfg.output.frame_interval > 0.0)) return;
+  double frames = cfg.run.max_time / std::max(cfg.output.frame_interval, dt);
+  if (cfg.run.max_steps > 0) {
+    frames = std::min(frames, static_cast<double>(cfg.run.max_steps) /
+                                  std::max(1.0, std::round(cfg.output.frame_interval / dt)));
+  }
+  if (frames > 1e5) {
+    throw ConfigError(fmt::format(
+        "output.frame_interval = {} s would write up to {:.3g} frames in run.max_time = {} s "
+        "(time step {:.3g} s; at most 1e5 frames): is it in seconds?",
+        cfg.output.frame_interval, frames, cfg.run.max_time, dt));
+  }
+}
+
 void set_threads(const Config& cfg) {
   omp_set_num_threads(cfg.run.threads > 0 ? cfg.run.threads : omp_get_num_procs());
 }
@@ -506,12 +554,17 @@ void set_threads(const Config& cfg) {
 }  // namespace
 
 RunResult run_simulation(const Config& cfg, const RunOptions& options) {
-  set_threads(cfg);
   auto log = options.log ? options.log
                          : [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); };
+  check_against_machine(cfg, log);
+  set_threads(cfg);
   // The initial state first: a malformed particles.initial CSV or a column too small for the
   // grains is an input error, and a rejected run must leave no output folder behind.
   Grains g = make_initial_state(cfg);
+  {
+    const TimeStepInfo ts = auto_time_step(g, cfg.contact, cfg.run.steps_per_collision);
+    check_frame_count(cfg, cfg.run.time_step > 0 ? cfg.run.time_step : ts.dt);
+  }
   fs::create_directories(options.out_dir);
   const DirLock lock = DirLock::acquire(options.out_dir, "run");
   remove_previous_outputs(options.out_dir);
