@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <new>
 #include <nlohmann/json.hpp>
 
 #include "sedpack/analysis/packing.hpp"
@@ -48,7 +49,8 @@ std::atomic<int> g_signal{0};
 constexpr const char* kExitCodes =
     "Exit codes: 0 ok; 1 I/O or system error (the reason is printed); 2 bad input (config, CSV,\n"
     "checkpoint, command line, output folder in use); 3 the simulation failed (non-finite state,\n"
-    "runaway overlap, a grain left the domain, fluid solver failure; the last checkpoint is kept);\n"
+    "runaway overlap, a grain left the domain, fluid solver failure; the last checkpoint is "
+    "kept);\n"
     "128+n stopped by signal n after writing a checkpoint (SIGHUP 129, SIGINT 130, SIGTERM 143).\n"
     "SIGINT, SIGTERM and SIGHUP all stop a run at the end of its step with a checkpoint; a second\n"
     "one ends the program at once (the checkpoint on disk stays valid).";
@@ -399,6 +401,10 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
     // The message names the grain, the step and what checkpoint is left (engine/run.cpp).
     std::cerr << "simulation failed: " << e.what() << "\n";
     return 3;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "error: out of memory (the machine could not give sedpack the memory it "
+                 "asked for; see docs/CONFIG.md, \"Plausibility checks\", for the estimate)\n";
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 1;

@@ -30,8 +30,8 @@ bool contains(const std::string& text, const std::string& part) {
 // ---- values that pass their key's range but not the plausibility checks ----------------------
 
 struct BadSet {
-  std::string set;       // --set key=value
-  std::string message;   // a fragment the refusal must contain
+  std::string set;             // --set key=value
+  std::string message;         // a fragment the refusal must contain
   bool no_step_limit = false;  // also --set run.max_steps=0
 };
 
@@ -55,8 +55,8 @@ TEST(Hostile, ImplausibleValuesAreRefusedBeforeTheRunWithTheKeyNamed) {
   for (const BadSet& c : cases) {
     const fs::path out = tmp / "out";
     const auto t0 = std::chrono::steady_clock::now();
-    std::vector<std::string> args = {"run", cfg.string(), "--out", out.string(), "-q", "--set",
-                                     c.set};
+    std::vector<std::string> args = {"run", cfg.string(), "--out", out.string(),
+                                     "-q",  "--set",      c.set};
     if (c.no_step_limit) args.insert(args.end(), {"--set", "run.max_steps=0"});
     const Outcome r = sedpack(tmp, args);
     const double seconds =
@@ -173,8 +173,8 @@ TEST(Hostile, AnalyzeRefusesALoneCsvAndGrainsOutsideTheBox) {
   EXPECT_TRUE(contains(r.err, "the state's box width is needed")) << r.err;
   EXPECT_FALSE(fs::exists(dir / "analysis"));
   // with the width given it runs
-  r = sedpack(tmp, {"analyze", (dir / "particles.csv").string(), "-q", "--set",
-                    "domain.width=0.015"});
+  r = sedpack(tmp,
+              {"analyze", (dir / "particles.csv").string(), "-q", "--set", "domain.width=0.015"});
   EXPECT_EQ(r.code, 0) << r.err;
   // a grain at x = 1e307 against a 1.5 cm box
   write_grains(dir / "particles.csv", {{0.0075, 0.0075, 0.003}, {1e307, 0.0075, 0.01}});
@@ -186,9 +186,12 @@ TEST(Hostile, AnalyzeRefusesALoneCsvAndGrainsOutsideTheBox) {
 
 TEST(Hostile, CommandLineMistakesExitWith2AndHelpWith0) {
   TempDir tmp;
-  for (const std::vector<std::string>& args :
-       {std::vector<std::string>{}, {"run", "--bogus"}, {"frobnicate"},
-        {"render", "somewhere", "--width", "0"}, {"sweep"}, {"run", "a.toml", "--set"}}) {
+  for (const std::vector<std::string>& args : {std::vector<std::string>{},
+                                               {"run", "--bogus"},
+                                               {"frobnicate"},
+                                               {"render", "somewhere", "--width", "0"},
+                                               {"sweep"},
+                                               {"run", "a.toml", "--set"}}) {
     const Outcome r = sedpack(tmp, args);
     EXPECT_EQ(r.code, 2) << fmt::format("{}", fmt::join(args, " ")) << "\n" << r.err;
   }
@@ -245,8 +248,7 @@ TEST(Hostile, EveryCorruptionOfACheckpointIsRefusedBeforeItIsUsed) {
   // Through the command line: each refusal exits 2, names the file, and changes nothing.
   const fs::path file = run / "checkpoint.bin";
   const std::string summary = slurp(run / "summary.json");
-  for (const std::string& bad : {good.substr(0, good.size() / 2), good + std::string(70, 'x'),
-                                 [&] {
+  for (const std::string& bad : {good.substr(0, good.size() / 2), good + std::string(70, 'x'), [&] {
                                    std::string b = good;
                                    b[b.size() / 3] ^= 1;
                                    return b;
@@ -268,8 +270,8 @@ TEST(Hostile, ACheckpointFromAnotherRunIsRefused) {
   const fs::path b = tmp / "b";
   ASSERT_EQ(sedpack(tmp, {"run", cfg_b.string(), "--out", b.string(), "-q"}).code, 0);
   fs::copy_file(b / "checkpoint.bin", a / "checkpoint.bin", fs::copy_options::overwrite_existing);
-  const Outcome r = sedpack(tmp, {"run", "--resume", a.string(), "-q", "--set",
-                                  "run.max_steps=100"});
+  const Outcome r =
+      sedpack(tmp, {"run", "--resume", a.string(), "-q", "--set", "run.max_steps=100"});
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_TRUE(contains(r.err, "disagrees with the checkpoint (contact.friction = 1000.0 there"))
       << r.err;

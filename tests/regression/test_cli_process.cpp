@@ -38,7 +38,8 @@ TEST(CliProcess, CtrlCCheckpointsAndResumeFinishesTheRunBitwise) {
     EXPECT_EQ(c.wait(20s), 130) << c.drain_pty();
     std::smatch m;
     const std::string text = c.drain_pty();
-    ASSERT_TRUE(std::regex_search(text, m, std::regex("stopped by SIGINT at .*\\(step ([0-9]+)\\)")))
+    ASSERT_TRUE(
+        std::regex_search(text, m, std::regex("stopped by SIGINT at .*\\(step ([0-9]+)\\)")))
         << text;
     interrupted_at = std::stol(m[1]);
   }

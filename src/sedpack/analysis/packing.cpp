@@ -480,9 +480,10 @@ ContactList find_contacts(const Grains& g, const PeriodicXY& box, double normal_
 
 std::string empty_slab_warning(const AnalysisResult& r) {
   if (r.n_in_slab > 0) return {};
-  return fmt::format("the slab [{}, {}] m holds no grain centre (the bed spans [{}, {}] m): its "
-                     "Phi = {} is not a measurement; check analysis.slab (metres)",
-                     r.slab[0], r.slab[1], r.bed_bottom, r.bed_top, r.packing_fraction);
+  return fmt::format(
+      "the slab [{}, {}] m holds no grain centre (the bed spans [{}, {}] m): its "
+      "Phi = {} is not a measurement; check analysis.slab (metres)",
+      r.slab[0], r.slab[1], r.bed_bottom, r.bed_top, r.packing_fraction);
 }
 
 nlohmann::json analysis_to_json(const AnalysisResult& r) {

@@ -18,8 +18,8 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
-#include <limits>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -884,9 +884,9 @@ class Engine {
                                 " at step " + std::to_string(steps_ + 1));
         }
         if (!(std::abs(g_.x[k].z()) < s_.z_limit)) {
-          throw SimulationError("grain id " + std::to_string(g_.id[k]) + " left the domain (z = " +
-                                std::to_string(g_.x[k].z()) + " m, limit " +
-                                std::to_string(s_.z_limit) + " m) at step " +
+          throw SimulationError("grain id " + std::to_string(g_.id[k]) +
+                                " left the domain (z = " + std::to_string(g_.x[k].z()) +
+                                " m, limit " + std::to_string(s_.z_limit) + " m) at step " +
                                 std::to_string(steps_ + 1));
         }
       }

@@ -4,20 +4,20 @@
 #include <omp.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
+#include <cerrno>
 #include <chrono>
-#include <csignal>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <string_view>
 #include <type_traits>
-#include <array>
-#include <algorithm>
-#include <cstring>
-#include <cerrno>
 
 #include "sedpack/analysis/packing.hpp"
 #include "sedpack/config/config.hpp"
@@ -39,7 +39,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-
 
 std::string signal_name(int sig) {
   switch (sig) {
@@ -150,9 +149,10 @@ std::uint64_t verify_checkpoint_frame(std::istream& is, std::uint64_t size, cons
     refuse_checkpoint(name, "no end marker: the file is truncated or has bytes appended");
   }
   if (payload != size - kCheckpointTrailerBytes) {
-    refuse_checkpoint(name, fmt::format("the file is {} bytes long but its trailer records {} + {}: "
-                                        "truncated or appended to",
-                                        size, payload, kCheckpointTrailerBytes));
+    refuse_checkpoint(name,
+                      fmt::format("the file is {} bytes long but its trailer records {} + {}: "
+                                  "truncated or appended to",
+                                  size, payload, kCheckpointTrailerBytes));
   }
   if (verify_crc) {
     is.seekg(0);
@@ -178,10 +178,10 @@ std::uint64_t verify_checkpoint_frame(std::istream& is, std::uint64_t size, cons
 
 /// What a checkpoint holds before the engine state.
 struct CheckpointHead {
-  Config cfg;          ///< the embedded config (no overrides applied)
-  std::string toml;    ///< its text
+  Config cfg;        ///< the embedded config (no overrides applied)
+  std::string toml;  ///< its text
   DriverState ds;
-  Grains grains;       ///< read ahead to build the engine; the engine reads them again
+  Grains grains;  ///< read ahead to build the engine; the engine reads them again
 };
 
 /// Whether every array of `g` has one entry per grain and every grain a usable shape, mass and
@@ -373,11 +373,11 @@ class Driver {
     r.n_grains = static_cast<std::int64_t>(e_.grains().size());
     if (reason == StopReason::Interrupted) {
       const int sig = opt_.stop_signal != nullptr ? opt_.stop_signal->load() : 0;
-      opt_.log(fmt::format("{} at t = {:.6g} s (step {}): checkpoint written; continue "
-                           "with `sedpack run --resume {}`",
-                           sig != 0 ? fmt::format("stopped by {}", signal_name(sig))
-                                    : std::string("interrupted"),
-                           e_.time(), e_.steps(), dir.string()));
+      opt_.log(fmt::format(
+          "{} at t = {:.6g} s (step {}): checkpoint written; continue "
+          "with `sedpack run --resume {}`",
+          sig != 0 ? fmt::format("stopped by {}", signal_name(sig)) : std::string("interrupted"),
+          e_.time(), e_.steps(), dir.string()));
       return r;
     }
     write_outputs(r, frames);
@@ -509,7 +509,8 @@ void remove_previous_outputs(const fs::path& dir) {
 void check_against_machine(const Config& cfg, const std::function<void(const std::string&)>& log) {
   const int cores = omp_get_num_procs();
   if (cfg.run.threads > cores) {
-    log(fmt::format("warning: run.threads = {} is more than the {} cores of this machine: the "
+    log(
+        fmt::format("warning: run.threads = {} is more than the {} cores of this machine: the "
                     "results are the same, but the run is slower",
                     cfg.run.threads, cores));
   }
@@ -603,11 +604,16 @@ RunResult run_simulation(const Config& cfg, const RunOptions& options) {
 namespace {
 
 /// The keys `sedpack run --resume --set` may change: none of them changes the trajectory.
-constexpr std::array<std::string_view, 10> kResumeKeys = {
-    "run.max_time",          "run.max_steps",          "run.threads",
-    "run.checkpoint_interval", "run.settle_force_ratio", "run.settle_torque_ratio",
-    "run.settle_speed",      "run.settle_time",        "output.",
-    "analysis."};
+constexpr std::array<std::string_view, 10> kResumeKeys = {"run.max_time",
+                                                          "run.max_steps",
+                                                          "run.threads",
+                                                          "run.checkpoint_interval",
+                                                          "run.settle_force_ratio",
+                                                          "run.settle_torque_ratio",
+                                                          "run.settle_speed",
+                                                          "run.settle_time",
+                                                          "output.",
+                                                          "analysis."};
 
 bool resume_may_change(std::string_view key) {
   return std::any_of(kResumeKeys.begin(), kResumeKeys.end(), [&](std::string_view a) {
@@ -645,9 +651,10 @@ void check_folder_config(const fs::path& dir, const Config& embedded, const std:
   try {
     folder = load_config(toml);
   } catch (const ConfigError& ex) {
-    throw InputError(fmt::format("cannot resume from '{}': the folder's config.toml does not parse "
-                                 "({}); it must describe the checkpoint's run",
-                                 name, ex.what()));
+    throw InputError(
+        fmt::format("cannot resume from '{}': the folder's config.toml does not parse "
+                    "({}); it must describe the checkpoint's run",
+                    name, ex.what()));
   }
   std::string vf, vc;
   const std::string key =
@@ -668,7 +675,8 @@ void supersede_outputs(const fs::path& dir) {
   for (const char* name :
        {"summary.json", "particles.csv", "contacts.csv", "profile.csv", "packing.xyz"}) {
     std::error_code ec;
-    if (fs::exists(dir / name, ec)) fs::rename(dir / name, dir / (std::string(name) + ".superseded"));
+    if (fs::exists(dir / name, ec))
+      fs::rename(dir / name, dir / (std::string(name) + ".superseded"));
   }
 }
 

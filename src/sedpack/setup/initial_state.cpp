@@ -174,9 +174,7 @@ void validate_initial_state(const Grains& g, const Config& cfg, const std::strin
   const double w = cfg.domain.width;
   const double column = std::max(cfg.domain.height, cfg.fluid.column_height);
   const double k_n = cfg.contact.normal_stiffness;
-  const auto where = [&](std::size_t k) {
-    return fmt::format("{}: grain id {}", file, g.id[k]);
-  };
+  const auto where = [&](std::size_t k) { return fmt::format("{}: grain id {}", file, g.id[k]); };
   double z_lo = std::numeric_limits<double>::infinity(), z_hi = -z_lo;
   for (std::size_t k = 0; k < g.size(); ++k) {
     const Spheroid& s = g.shape[k];
@@ -188,49 +186,54 @@ void validate_initial_state(const Grains& g, const Config& cfg, const std::strin
           where(k), s.b, 4.0 * s.b, w));
     }
     if (std::abs(x.x()) > kMaxLateralWidths * w || std::abs(x.y()) > kMaxLateralWidths * w) {
-      throw SetupError(fmt::format("{}: (x, y) = ({}, {}) m is more than {:g} box widths (domain.width "
-                                   "= {} m) from the box: is the file in metres, or the box?",
-                                   where(k), x.x(), x.y(), kMaxLateralWidths, w));
+      throw SetupError(
+          fmt::format("{}: (x, y) = ({}, {}) m is more than {:g} box widths (domain.width "
+                      "= {} m) from the box: is the file in metres, or the box?",
+                      where(k), x.x(), x.y(), kMaxLateralWidths, w));
     }
     if (x.z() < 0.0 || x.z() > kMaxColumns * column) {
-      throw SetupError(fmt::format("{}: z = {} m lies outside [0, {:g} x {} m] (the floor is at z = "
-                                   "0; the column is max(domain.height, fluid.column_height)): is "
-                                   "the file in metres?",
-                                   where(k), x.z(), kMaxColumns, column));
+      throw SetupError(
+          fmt::format("{}: z = {} m lies outside [0, {:g} x {} m] (the floor is at z = "
+                      "0; the column is max(domain.height, fluid.column_height)): is "
+                      "the file in metres?",
+                      where(k), x.z(), kMaxColumns, column));
     }
     // A grain approaching another head-on at speed v overlaps it by v sqrt(m* / k_n), m* <= m / 2;
     // above the minor semi-axis the two pass through each other. Spin counts by its tip speed.
     const double v_max = s.a / std::sqrt(0.5 * g.mass[k] / k_n);
     const double v = g.v[k].norm(), tip = g.w[k].norm() * s.b;
     if (!(v <= v_max) || !(tip <= v_max)) {
-      throw SetupError(fmt::format("{}: speed |v| = {:.4g} m/s, tip speed |w| b = {:.4g} m/s: above "
-                                   "{:.4g} m/s a head-on contact would overlap by more than the "
-                                   "minor semi-axis a = {} m (contact.normal_stiffness = {} N/m)",
-                                   where(k), v, tip, v_max, s.a, k_n));
+      throw SetupError(
+          fmt::format("{}: speed |v| = {:.4g} m/s, tip speed |w| b = {:.4g} m/s: above "
+                      "{:.4g} m/s a head-on contact would overlap by more than the "
+                      "minor semi-axis a = {} m (contact.normal_stiffness = {} N/m)",
+                      where(k), v, tip, v_max, s.a, k_n));
     }
     z_lo = std::min(z_lo, x.z() - s.b);
     z_hi = std::max(z_hi, x.z() + s.b);
   }
   if ((z_hi - z_lo) / cfg.analysis.profile_bin > 1e6) {
-    throw SetupError(fmt::format("{}: the grains span z in [{}, {}] m, more than 1e6 bins of "
-                                 "analysis.profile_bin = {} m",
-                                 file, z_lo, z_hi, cfg.analysis.profile_bin));
+    throw SetupError(
+        fmt::format("{}: the grains span z in [{}, {}] m, more than 1e6 bins of "
+                    "analysis.profile_bin = {} m",
+                    file, z_lo, z_hi, cfg.analysis.profile_bin));
   }
   // Overlaps: a valid state (a settled packing overlaps by ~1e-4 a) has none near a tenth of a;
   // the engine would fling such grains apart or stop at once with a runaway overlap.
   const PeriodicXY box{w, w};
   for (const ContactRecord& c : find_contacts(g, box, k_n)) {
     const auto i = static_cast<std::size_t>(c.i);
-    const double a = c.j < 0 ? g.shape[i].a
-                             : std::min(g.shape[i].a, g.shape[static_cast<std::size_t>(c.j)].a);
+    const double a =
+        c.j < 0 ? g.shape[i].a : std::min(g.shape[i].a, g.shape[static_cast<std::size_t>(c.j)].a);
     if (c.overlap > kMaxInitialOverlap * a) {
-      throw SetupError(fmt::format(
-          "{}: grain id {} overlaps {} by {:.4g} m, {:.1f} % of the minor semi-axis (at most {:g} % "
-          "in an initial state): the grains must not interpenetrate",
-          file, g.id[i],
-          c.j < 0 ? std::string("the floor")
-                  : fmt::format("grain id {}", g.id[static_cast<std::size_t>(c.j)]),
-          c.overlap, 100.0 * c.overlap / a, 100.0 * kMaxInitialOverlap));
+      throw SetupError(
+          fmt::format("{}: grain id {} overlaps {} by {:.4g} m, {:.1f} % of the minor semi-axis "
+                      "(at most {:g} % "
+                      "in an initial state): the grains must not interpenetrate",
+                      file, g.id[i],
+                      c.j < 0 ? std::string("the floor")
+                              : fmt::format("grain id {}", g.id[static_cast<std::size_t>(c.j)]),
+                      c.overlap, 100.0 * c.overlap / a, 100.0 * kMaxInitialOverlap));
     }
   }
 }

@@ -72,8 +72,8 @@ void add_random_fill(Grains& g, SequentialPlacer& placer, std::int64_t count, co
 void number_bottom_up(Grains& g, std::size_t first);
 
 /// Bounds on an initial state read from a CSV (validate_initial_state).
-inline constexpr double kMaxLateralWidths = 1e3;  ///< |x|, |y| in box widths
-inline constexpr double kMaxColumns = 10.0;       ///< z in columns above the floor
+inline constexpr double kMaxLateralWidths = 1e3;   ///< |x|, |y| in box widths
+inline constexpr double kMaxColumns = 10.0;        ///< z in columns above the floor
 inline constexpr double kMaxInitialOverlap = 0.1;  ///< overlap / minor semi-axis
 
 /// Refuses (SetupError naming `file` and the grain id) a state that the engine could not run
