@@ -627,7 +627,9 @@ std::string first_physics_difference(const nlohmann::json& a, const nlohmann::js
                                      std::string& va, std::string& vb) {
   for (const auto& [section, keys] : a.items()) {
     for (const auto& [leaf, value] : keys.items()) {
-      const std::string key = section + "." + leaf;
+      std::string key = section;
+      key += '.';
+      key += leaf;
       if (resume_may_change(key)) continue;
       const nlohmann::json other =
           b.contains(section) && b[section].contains(leaf) ? b[section][leaf] : nlohmann::json();
