@@ -216,7 +216,7 @@ TEST(Hostile, AnOutputFolderThatCannotBeCreatedExitsWith1AndTheReason) {
 fs::path finished_run(const TempDir& tmp, const std::string& name, long steps = 60) {
   const fs::path cfg = tmp / (name + ".toml");
   write_text(cfg, tiny_config() + run_section(steps));
-  const fs::path out = tmp / name;
+  fs::path out = tmp / name;
   const Outcome r = sedpack(tmp, {"run", cfg.string(), "--out", out.string(), "-q"});
   EXPECT_EQ(r.code, 0) << r.err;
   return out;
