@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cstring>
+#include <utility>
+#include <vector>
 
 #include "engine_fixture.hpp"
 #include "sedpack/contact/capsule.hpp"
@@ -79,20 +81,29 @@ TEST(NeighbourList, CapsuleListIsAShorterSubsetOfTheBoundingSphereList) {
   EXPECT_TRUE(std::includes(loose.begin(), loose.end(), tight.begin(), tight.end()));
   EXPECT_LT(tight.size(), loose.size() * 3 / 4);  // mixed alpha 0.3 to 1: far fewer pairs
 
+  // Spheres: the list must be exactly the pairs (not both fixed) whose spheres are closer than
+  // the skin by the minimum image, evaluated here from the radii, without PairShapes or the
+  // capsule test.
   Grains balls;
   for (std::size_t k = 0; k < g.size(); ++k) {
     balls.add(static_cast<std::int64_t>(k), paper_grain(1.0), 2700.0, g.x[k], g.q[k], g.fixed[k]);
   }
+  const double skin = 4e-4;
+  std::vector<std::pair<std::int32_t, std::int32_t>> within_skin;
+  for (std::int32_t a = 0; a < static_cast<std::int32_t>(balls.size()); ++a) {
+    for (std::int32_t b = a + 1; b < static_cast<std::int32_t>(balls.size()); ++b) {
+      if (balls.fixed[a] && balls.fixed[b]) continue;
+      const double cut = balls.shape[a].a + balls.shape[b].a + skin;
+      if (box.minimum_image(balls.x[b] - balls.x[a]).squaredNorm() < cut * cut) {
+        within_skin.emplace_back(a, b);
+      }
+    }
+  }
+  ASSERT_GT(within_skin.size(), 1000u);
   const PairShapes ball_shapes(balls);
-  EXPECT_TRUE(cell_list_pairs(balls, box, ball_shapes, 4e-4) == cell_list_pairs(
-                                                                    balls, box,
-                                                                    [&] {
-                                                                      PairShapes s = ball_shapes;
-                                                                      s.half_length.assign(
-                                                                          balls.size(), 0.0);
-                                                                      return s;
-                                                                    }(),
-                                                                    4e-4));
+  const auto ball_list = cell_list_pairs(balls, box, ball_shapes, skin);
+  EXPECT_EQ(ball_list.size(), within_skin.size());
+  EXPECT_TRUE(ball_list == within_skin);
 }
 
 TEST(NeighbourList, NeverMissesAContactOfFastSpinningSlenderGrains) {
