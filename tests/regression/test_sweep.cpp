@@ -564,6 +564,16 @@ TEST(SweepValidation, BadSweepFilesAreRefusedWithTheKeyNamed) {
        {"run.seed", "twice"}},
       {"unknown top-level entry", "base = \"base.toml\"\nseeds = [1, 2]\n", {"seeds"}},
       {"syntax error", "base = \"base.toml\n", {"syntax"}},
+      {"too many cases (a fuzz finding: 10^20 overflowed the count)",
+       [] {
+         std::string t = "base = \"base.toml\"\n[grid]\n";
+         for (const char* k : {"run.seed", "run.max_steps", "run.max_time", "contact.friction",
+                               "fluid.viscosity", "particles.density"}) {
+           t += std::string("\"") + k + "\" = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]\n";
+         }
+         return t;
+       }(),
+       {"makes 10 x 10 x 10 x 10 x 10 x 10 cases, more than 100000"}},
   };
   for (const auto& c : cases) {
     const fs::path f = root / "s.toml";

@@ -253,6 +253,7 @@ fs::path default_out(const fs::path& sweep_file, const toml::table& root,
 // ------------------------------------------------------------------------------------------------
 
 constexpr const char* kSummary = "summary.json";
+constexpr std::size_t kMaxSweepCases = 100000;
 constexpr const char* kCheckpoint = "checkpoint.bin";
 
 /// Keys that may differ between a case folder and the sweep without changing its results.
@@ -770,9 +771,23 @@ SweepPlan load_sweep(const fs::path& sweep_file, const std::optional<fs::path>& 
     }
   }
 
-  // The Cartesian product, keys in file order, the last key varying fastest.
+  // The Cartesian product, keys in file order, the last key varying fastest. Its size is
+  // bounded before anything is built: a grid of more than kMaxSweepCases cases is a slip (the
+  // paper's whole study is ~320), and the product could overflow.
   std::size_t n_cases = 1;
-  for (const auto& a : axes) n_cases *= a.labels.size();
+  for (const auto& a : axes) {
+    if (a.labels.empty() || n_cases > kMaxSweepCases / a.labels.size()) {
+      if (a.labels.empty()) break;
+      std::string sizes;
+      for (const auto& b : axes)
+        sizes += fmt::format("{}{}", sizes.empty() ? "" : " x ", b.labels.size());
+      throw ConfigError(
+          fmt::format("{}: [grid] makes {} cases, more than {} (one sweep is at most "
+                      "{} cases: split it, or use fewer values per key)",
+                      where, sizes, kMaxSweepCases, kMaxSweepCases));
+    }
+    n_cases *= a.labels.size();
+  }
   std::set<std::string> names;
   plan.cases.reserve(n_cases);
   for (std::size_t index = 0; index < n_cases; ++index) {
