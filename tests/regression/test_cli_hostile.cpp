@@ -143,6 +143,21 @@ TEST(Hostile, CsvGrainsOutsideTheBoxTooFastOrOverlappingAreRefusedNamingTheGrain
   }
 }
 
+TEST(Hostile, AHugeCsvIsRefusedBeforeItIsRead) {
+  // 600 MiB (sparse: no disk is used) is refused from its size alone, not read into memory.
+  TempDir tmp;
+  const fs::path csv = tmp / "huge.csv";
+  write_text(csv, "id,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,a,b,fixed\n");
+  fs::resize_file(csv, std::uintmax_t{600} << 20);
+  const fs::path cfg = tmp / "c.toml";
+  write_text(cfg, csv_config(csv, 0.015));
+  const Outcome r = sedpack(tmp, {"run", cfg.string(), "--out", (tmp / "out").string(), "-q"});
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, csv.string() + ": the file is 629145600 bytes, more than the "
+                                             "536870912 this reader takes"))
+      << r.err;
+}
+
 TEST(Hostile, AGrainThatLeavesTheDomainStopsTheRunWithExit3) {
   // Dry, no gravity: a grain launched upwards at 20 m/s from the top of a 3 cm column passes
   // z = 100 columns = 3 m after ~0.15 s; the run stops there naming it instead of rebuilding

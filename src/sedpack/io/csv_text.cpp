@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <charconv>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <sstream>
@@ -66,7 +67,13 @@ void append_double(std::string& out, double v) {
   fmt::format_to(std::back_inserter(out), "{:.17g}", v);
 }
 
-std::string read_file_text(const std::string& path) {
+std::string read_file_text(const std::string& path, std::uint64_t max_bytes) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (!ec && size > max_bytes) {
+    throw InputError(fmt::format("{}: the file is {} bytes, more than the {} this reader takes",
+                                 path, size, max_bytes));
+  }
   std::ifstream is(path, std::ios::binary);
   if (!is) throw InputError(fmt::format("{}: cannot open file for reading", path));
   std::ostringstream ss;

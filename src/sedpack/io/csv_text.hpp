@@ -31,8 +31,10 @@ namespace sedpack::csv {
 /// Appends format_double(v) to out (no per-call allocation once out has grown).
 void append_double(std::string& out, double v);
 
-/// Reads a whole file into memory; throws InputError "FILE: cannot open ..." if it cannot.
-[[nodiscard]] std::string read_file_text(const std::string& path);
+/// Reads a whole file into memory; throws InputError "FILE: cannot open ..." if it cannot, and
+/// "FILE: N bytes, more than ..." (before reading) when it is larger than `max_bytes`.
+[[nodiscard]] std::string read_file_text(const std::string& path,
+                                         std::uint64_t max_bytes = ~std::uint64_t{0});
 
 /// The text without a leading UTF-8 byte order mark (EF BB BF), which some editors and
 /// spreadsheet programs write at the start of a CSV file; other text is returned unchanged.

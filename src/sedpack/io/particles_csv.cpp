@@ -73,7 +73,11 @@ void write_particles_csv(const Grains& g, const std::filesystem::path& path) {
 
 Grains read_particles_csv(const std::filesystem::path& path, double density) {
   const std::string file = path.string();
-  return parse_particles_csv(csv::read_file_text(file), file, density);
+  // 512 MiB is about 1.5 million grains (a row of 17 round-trip numbers is ~350 bytes), far
+  // beyond any state this engine runs on one machine; a larger file is a mistake, and reading it
+  // whole would take that much memory and more.
+  constexpr std::uint64_t kMaxParticlesCsvBytes = std::uint64_t{512} << 20;
+  return parse_particles_csv(csv::read_file_text(file, kMaxParticlesCsvBytes), file, density);
 }
 
 Grains parse_particles_csv(std::string_view text, const std::string& file, double density) {
