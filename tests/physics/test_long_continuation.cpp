@@ -52,7 +52,8 @@ TEST(LongContinuation, ASettledFrictionalEllipsoidBedStaysPutWhenContinuedAsLong
                          "run.settle_time=" + std::to_string(4.0 * settled.sim_time)},
                         opt);
   EXPECT_FALSE(again.settled);
-  EXPECT_GE(again.sim_time, 2.0 * settled.sim_time - 1e-9);
+  // The run stops at the first step within dt / 2 of max_time.
+  EXPECT_GE(again.sim_time, 2.0 * settled.sim_time - again.time_step);
   const nlohmann::json second = summary(opt.out_dir);
   const double phi0 = first["packing_fraction"].get<double>();
   const double phi1 = second["packing_fraction"].get<double>();
