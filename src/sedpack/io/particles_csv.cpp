@@ -44,6 +44,13 @@ constexpr double kUnitNormRounding = 4.0 * std::numeric_limits<double>::epsilon(
 // Larger deviations up to this are accepted (hand-written files with 7-digit values) and fixed.
 constexpr double kQuatNormTolerance = 1e-6;
 
+void check_density(double density, const char* function) {
+  if (!(density > 0.0) || !std::isfinite(density)) {
+    throw std::invalid_argument(
+        fmt::format("{}: density must be positive and finite, got {}", function, density));
+  }
+}
+
 }  // namespace
 
 void write_particles_csv(const Grains& g, const std::filesystem::path& path) {
@@ -72,6 +79,7 @@ void write_particles_csv(const Grains& g, const std::filesystem::path& path) {
 }
 
 Grains read_particles_csv(const std::filesystem::path& path, double density) {
+  check_density(density, "read_particles_csv");  // before the file: a caller's error first
   const std::string file = path.string();
   // 512 MiB is about 1.5 million grains (a row of 17 round-trip numbers is ~350 bytes), far
   // beyond any state this engine runs on one machine; a larger file is a mistake, and reading it
@@ -81,10 +89,7 @@ Grains read_particles_csv(const std::filesystem::path& path, double density) {
 }
 
 Grains parse_particles_csv(std::string_view text, const std::string& file, double density) {
-  if (!(density > 0.0) || !std::isfinite(density)) {
-    throw std::invalid_argument(
-        fmt::format("parse_particles_csv: density must be positive and finite, got {}", density));
-  }
+  check_density(density, "parse_particles_csv");
   const std::vector<std::string_view> lines = csv::split_lines(csv::strip_bom(text));
   const auto skip = [](std::string_view l) {
     const std::string_view t = csv::trim(l);
