@@ -28,6 +28,14 @@ namespace sedpack::regression {
 namespace fs = std::filesystem;
 
 inline const fs::path kBinary = SEDPACK_BINARY;
+
+/// Sanitized builds (ASan + UBSan, scripts/test.sh) run several times slower: the time limits
+/// of the process tests are multiplied by this.
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr int kTimeScale = 5;
+#else
+inline constexpr int kTimeScale = 1;
+#endif
 inline const fs::path kSourceDir = SEDPACK_SOURCE_DIR;
 
 /// A fresh folder under the system temp directory, removed with everything in it on destruction.
@@ -153,7 +161,7 @@ class Child {
 
   /// Waits up to `limit` for the exit; -1 (and the child killed) if it did not exit in time.
   int wait(std::chrono::duration<double> limit = std::chrono::seconds(120)) {
-    const auto until = std::chrono::steady_clock::now() + limit;
+    const auto until = std::chrono::steady_clock::now() + limit * kTimeScale;
     for (;;) {
       drain_pty();  // keep the terminal from filling up
       int st = 0;

@@ -313,7 +313,7 @@ TEST(Hostile, SigtermAndSighupCheckpointLikeCtrlCAndTheRunResumes) {
     {
       Child c({"run", cfg.string(), "--out", out.string()}, tmp / "o", tmp / "e");
       // The first checkpoint comes at the first series row, long before checkpoint_interval.
-      ASSERT_TRUE(wait_for_file(out / "checkpoint.bin", 20s));
+      ASSERT_TRUE(wait_for_file(out / "checkpoint.bin", 20s * kTimeScale));
       c.signal(sig);
       EXPECT_EQ(c.wait(20s), 128 + sig);
     }
@@ -337,7 +337,8 @@ TEST(Hostile, AKilledExtensionLeavesNoFinalLookingOutputs) {
   {
     Child c({"run", "--resume", run.string(), "--set", "run.max_steps=100000000"}, tmp / "o",
             tmp / "e");
-    ASSERT_TRUE(wait_for_file(run / "summary.json.superseded", 20s)) << slurp(tmp / "e");
+    ASSERT_TRUE(wait_for_file(run / "summary.json.superseded", 20s * kTimeScale))
+        << slurp(tmp / "e");
     c.signal(SIGKILL);
     c.wait(20s);
   }
@@ -355,7 +356,7 @@ TEST(Hostile, TwoRunsIntoOneFolderTheSecondIsRefused) {
   write_text(cfg, tiny_config() + run_section(100000000));
   const fs::path out = tmp / "run";
   Child c({"run", cfg.string(), "--out", out.string()}, tmp / "o", tmp / "e");
-  ASSERT_TRUE(wait_for_file(out / "checkpoint.bin", 20s));
+  ASSERT_TRUE(wait_for_file(out / "checkpoint.bin", 20s * kTimeScale));
   const Outcome r = sedpack(tmp, {"run", cfg.string(), "--out", out.string(), "-q"});
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_TRUE(contains(r.err, "is in use by another sedpack run")) << r.err;

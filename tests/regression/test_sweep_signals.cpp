@@ -136,7 +136,7 @@ class Sweeper {
   /// The wait status, or nullopt if it has not exited within `limit`.
   std::optional<int> wait(std::chrono::duration<double> limit) {
     if (status_) return status_;
-    const auto until = Clock::now() + limit;
+    const auto until = Clock::now() + limit * regression::kTimeScale;
     for (;;) {
       int st = 0;
       if (::waitpid(pid_, &st, WNOHANG) == pid_) {
@@ -159,7 +159,7 @@ class Sweeper {
 /// children, or fewer than n on a timeout.
 std::vector<pid_t> wait_for_running_cases(pid_t parent, std::size_t n,
                                           const std::vector<fs::path>& dirs) {
-  const auto until = Clock::now() + 20s;
+  const auto until = Clock::now() + 20s * regression::kTimeScale;
   std::vector<pid_t> kids;
   while (Clock::now() < until) {
     kids = live_children_of(parent);
@@ -392,7 +392,7 @@ int sweep_stopped_by(const SweepOptions& base, int sig, const std::vector<fs::pa
   std::vector<std::size_t> rows;
   for (const auto& d : dirs) rows.push_back(lines_of(d / "series.csv").size());
   std::thread raiser([&] {
-    const auto until = Clock::now() + 20s;
+    const auto until = Clock::now() + 20s * regression::kTimeScale;
     const auto stepping = [&] {
       for (std::size_t k = 0; k < dirs.size(); ++k) {
         if (lines_of(dirs[k] / "series.csv").size() < std::max<std::size_t>(rows[k], 1) + 2) {
@@ -458,7 +458,7 @@ TEST(SweepProcess, ASecondSweepOnTheSameOutIsRefusedAndTheFirstCompletes) {
   const fs::path sweep = write_sweep(tmp.path(), 1, 60000);  // ~1.5 s
   const fs::path out = tmp / "out";
   Sweeper first({"sweep", sweep.string(), "--out", out.string(), "--quiet"}, tmp / "err1");
-  const auto until = Clock::now() + 20s;
+  const auto until = Clock::now() + 20s * regression::kTimeScale;
   const std::string pid_line = std::to_string(first.pid()) + "\n";
   while (slurp(out / ".sedpack.lock") != pid_line && Clock::now() < until) {
     std::this_thread::sleep_for(5ms);
@@ -538,7 +538,7 @@ TEST(SweepProcess, ASigkilledSweepsCasesEndWithIt) {
     ASSERT_TRUE(st.has_value());
     ASSERT_TRUE(WIFSIGNALED(*st));
   }
-  const auto until = Clock::now() + 10s;
+  const auto until = Clock::now() + 10s * regression::kTimeScale;
   const auto any_alive = [&] {
     for (const pid_t p : cleanup.pids) {
       if (alive(p)) return true;

@@ -726,9 +726,10 @@ RunResult resume_simulation(const fs::path& dir, const std::vector<std::string>&
   const DirLock lock = DirLock::acquire(dir, "run");
   const auto go = [&](auto e) {
     read_checkpoint_engine(e, ar, name);
-    supersede_outputs(dir);
+    // config.toml first: once the old outputs are set aside, the folder describes this run.
     write_file_atomically(dir / "config.toml",
                           [&](std::ostream& os) { os << config_to_toml(cfg); });
+    supersede_outputs(dir);
     if (!options.quiet) {
       (options.log ? options.log
                    : [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); })(
