@@ -59,11 +59,16 @@ constexpr const char* kExitCodes =
 // checkpoint (SIGTERM is what Slurm and other schedulers send before their kill); the handler
 // then restores the default action, so a second one ends the program at once (the checkpoint on
 // disk stays valid: it is only ever replaced by an atomic rename).
+// A run started by a sweep keeps its handler instead: a scheduler may signal the whole job
+// while the sweep forwards the same signal, and that second delivery must not end the case
+// before its checkpoint (the sweep itself ends its cases if they do not stop).
+std::atomic<bool> g_keep_handler{false};
+
 extern "C" void on_stop_signal(int sig) {
   int none = 0;
   g_signal.compare_exchange_strong(none, sig);
   g_stop.store(true);
-  std::signal(sig, SIG_DFL);
+  if (!g_keep_handler.load()) std::signal(sig, SIG_DFL);
 }
 
 void install_stop_handlers() {
@@ -85,6 +90,7 @@ void die_with_parent() {
   char* end = nullptr;
   const long pid = std::strtol(v, &end, 10);
   if (end == v || *end != '\0' || pid <= 1) return;
+  g_keep_handler.store(true);
   ::prctl(PR_SET_PDEATHSIG, SIGTERM);
   if (::getppid() != static_cast<pid_t>(pid)) {
     int none = 0;
@@ -98,7 +104,7 @@ void die_with_parent() {
 /// width sets the periodic images and every solid fraction, and a default box for another
 /// run's grains gives wrong numbers that look right.
 Config config_for_state(const fs::path& csv, const std::string& config_file,
-                        const std::vector<std::string>& sets) {
+                        const std::vector<std::string>& sets, bool takes_set = true) {
   if (!config_file.empty()) return load_config(config_file, sets);
   const fs::path beside = csv.parent_path() / "config.toml";
   if (fs::exists(beside)) return load_config(beside, sets);
@@ -108,8 +114,9 @@ Config config_for_state(const fs::path& csv, const std::string& config_file,
   if (!width_given) {
     throw ConfigError(fmt::format(
         "no --config and no config.toml beside {}: the state's box width is needed (give "
-        "--config FILE, or --set domain.width=W to use the defaults for the rest)",
-        csv.string()));
+        "--config FILE{})",
+        csv.string(),
+        takes_set ? ", or --set domain.width=W to use the defaults for the rest" : ""));
   }
   std::cerr << "warning: no --config and no config.toml beside " << csv
             << ": using the default config with the --set values\n";
@@ -278,7 +285,7 @@ void run_plot_script(const std::string& dir, bool quiet) {
 int cmd_render(const std::string& dir, const std::string& config, int width, int height,
                bool quiet) {
   const fs::path csv = fs::path(dir) / "particles.csv";
-  const Config cfg = config_for_state(csv, config, {});
+  const Config cfg = config_for_state(csv, config, {}, /*takes_set=*/false);
   const Grains g = read_particles_csv(csv, cfg.particles.density);
   const PeriodicXY box{cfg.domain.width, cfg.domain.width};
   check_state_fits_box(g, box, csv);

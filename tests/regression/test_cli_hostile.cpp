@@ -50,7 +50,8 @@ TEST(Hostile, ImplausibleValuesAreRefusedBeforeTheRunWithTheKeyNamed) {
       {"analysis.slab=[1.2, 2.2]", "analysis.slab = [1.2, 2.2] m lies outside the column"},
       {"analysis.profile_bin=1e-9", "analysis.profile_bin = 1e-09 m would cut"},
       {"analysis.slab_thickness=2", "analysis.slab_thickness = 2 m is thicker"},
-      {"output.frame_interval=1e-12", "output.frame_interval = 1e-12 s would write up to", true},
+      {"output.frame_interval=1e-12",
+       "output.frame_interval = 1e-12 s is shorter than the time step", true},
   };
   for (const BadSet& c : cases) {
     const fs::path out = tmp / "out";
@@ -94,14 +95,15 @@ constexpr double kB = 0.0023713;
 
 struct Row {
   double x, y, z, vz = 0.0, wx = 0.0, a = kA, b = kB;
+  int fixed = 0;
 };
 
 void write_grains(const fs::path& p, const std::vector<Row>& rows) {
   std::string s = "id,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,a,b,fixed\n";
   int id = 0;
   for (const Row& r : rows) {
-    s += fmt::format("{},{},{},{},1,0,0,0,0,0,{},{},0,0,{},{},0\n", id++, r.x, r.y, r.z, r.vz, r.wx,
-                     r.a, r.b);
+    s += fmt::format("{},{},{},{},1,0,0,0,0,0,{},{},0,0,{},{},{}\n", id++, r.x, r.y, r.z, r.vz,
+                     r.wx, r.a, r.b, r.fixed);
   }
   write_text(p, s);
 }
@@ -140,6 +142,27 @@ TEST(Hostile, CsvGrainsOutsideTheBoxTooFastOrOverlappingAreRefusedNamingTheGrain
     EXPECT_EQ(r.code, 2) << c.message << "\n" << r.err;
     EXPECT_TRUE(contains(r.err, csv.string())) << r.err;
     EXPECT_TRUE(contains(r.err, c.message)) << c.message << "\n" << r.err;
+  }
+}
+
+TEST(Hostile, ValidCsvStatesAreAccepted) {
+  // A fixed sphere half buried in the floor (a rough floor), and two mobile spheres overlapping
+  // by 20 % of their radius (below the engine's runaway limit of 50 %: soft packings do that).
+  TempDir tmp;
+  const double r = 0.002;
+  const std::vector<std::vector<Row>> states = {
+      {{0.0075, 0.0075, -0.0005, 0.0, 0.0, r, r, 1}, {0.0075, 0.0075, 0.006, 0.0, 0.0, r, r}},
+      {{0.005, 0.0075, 0.003, 0.0, 0.0, r, r},
+       {0.005 + 1.8 * 2 * r / 2, 0.0075, 0.003, 0.0, 0.0, r, r}},
+  };
+  int k = 0;
+  for (const auto& rows : states) {
+    const fs::path csv = tmp / fmt::format("ok{}.csv", k);
+    const fs::path cfg = tmp / fmt::format("ok{}.toml", k++);
+    write_grains(csv, rows);
+    write_text(cfg, csv_config(csv, 0.015));
+    const Outcome o = sedpack(tmp, {"run", cfg.string(), "--out", (tmp / "out").string(), "-q"});
+    EXPECT_EQ(o.code, 0) << o.err;
   }
 }
 
@@ -348,6 +371,12 @@ TEST(Hostile, AKilledExtensionLeavesNoFinalLookingOutputs) {
   EXPECT_TRUE(fs::exists(run / "checkpoint.bin"));
   // and config.toml now says what the checkpoint holds: a further resume is accepted
   EXPECT_TRUE(contains(slurp(run / "config.toml"), "max_steps = 100000000"));
+  // A fresh run into the folder removes the superseded files with the rest.
+  const Outcome fresh =
+      sedpack(tmp, {"run", (tmp / "run.toml").string(), "--out", run.string(), "-q"});
+  EXPECT_EQ(fresh.code, 0) << fresh.err;
+  EXPECT_FALSE(fs::exists(run / "summary.json.superseded"));
+  EXPECT_FALSE(fs::exists(run / "particles.csv.superseded"));
 }
 
 TEST(Hostile, TwoRunsIntoOneFolderTheSecondIsRefused) {

@@ -493,6 +493,7 @@ void remove_previous_outputs(const fs::path& dir) {
   for (const char* name : {"summary.json", "particles.csv", "contacts.csv", "profile.csv",
                            "series.csv", "packing.xyz", "frames.pvd", kCheckpointFile}) {
     fs::remove(dir / name, ec);
+    fs::remove(dir / (std::string(name) + ".superseded"), ec);
   }
   if (fs::is_directory(dir / "frames", ec)) {
     for (const auto& e : fs::directory_iterator(dir / "frames", ec)) {
@@ -531,21 +532,29 @@ void check_against_machine(const Config& cfg, const std::function<void(const std
   }
 }
 
-/// output.frame_interval against the time step: at most 1e5 frames per run (one per step at the
-/// most), so a unit slip cannot fill the disk with frame files.
-void check_frame_count(const Config& cfg, double dt) {
+/// output.frame_interval against the time step. Frames come at most once per step. An interval
+/// shorter than a step that would write more than 1e5 frames (a unit slip: a frame file every
+/// step, filling the disk) is refused; a longer one that could write more than 1e5 frames before
+/// run.max_time is a warning (the run may settle long before).
+void check_frame_count(const Config& cfg, double dt,
+                       const std::function<void(const std::string&)>& log) {
   if (!(cfg.output.frame_interval > 0.0)) return;
-  double frames = cfg.run.max_time / std::max(cfg.output.frame_interval, dt);
+  const double every = std::max(cfg.output.frame_interval, dt);
+  double frames = cfg.run.max_time / every;
   if (cfg.run.max_steps > 0) {
-    frames = std::min(frames, static_cast<double>(cfg.run.max_steps) /
-                                  std::max(1.0, std::round(cfg.output.frame_interval / dt)));
+    frames = std::min(frames, static_cast<double>(cfg.run.max_steps) * dt / every);
   }
-  if (frames > 1e5) {
+  if (frames <= 1e5) return;
+  if (cfg.output.frame_interval < dt) {
     throw ConfigError(fmt::format(
-        "output.frame_interval = {} s would write up to {:.3g} frames in run.max_time = {} s "
-        "(time step {:.3g} s; at most 1e5 frames): is it in seconds?",
-        cfg.output.frame_interval, frames, cfg.run.max_time, dt));
+        "output.frame_interval = {} s is shorter than the time step {:.3g} s: a frame file every "
+        "step, up to {:.3g} of them; is it in seconds?",
+        cfg.output.frame_interval, dt, frames));
   }
+  log(
+      fmt::format("warning: output.frame_interval = {} s may write up to {:.3g} frame files "
+                  "before run.max_time = {} s",
+                  cfg.output.frame_interval, frames, cfg.run.max_time));
 }
 
 void set_threads(const Config& cfg) {
@@ -564,7 +573,7 @@ RunResult run_simulation(const Config& cfg, const RunOptions& options) {
   Grains g = make_initial_state(cfg);
   {
     const TimeStepInfo ts = auto_time_step(g, cfg.contact, cfg.run.steps_per_collision);
-    check_frame_count(cfg, cfg.run.time_step > 0 ? cfg.run.time_step : ts.dt);
+    check_frame_count(cfg, cfg.run.time_step > 0 ? cfg.run.time_step : ts.dt, log);
   }
   fs::create_directories(options.out_dir);
   const DirLock lock = DirLock::acquire(options.out_dir, "run");
@@ -701,11 +710,16 @@ RunResult resume_simulation(const fs::path& dir, const std::vector<std::string>&
   if (!fs::is_regular_file(file, ec)) {
     throw InputError(fmt::format("cannot resume: no checkpoint '{}'", name));
   }
+  // The lock first: a run still writing into the folder would otherwise look like a corrupt
+  // checkpoint (its next checkpoint renamed over this one while it is read).
+  const DirLock lock = DirLock::acquire(dir, "run");
   std::ifstream is(file, std::ios::binary);
   if (!is) {
     throw std::runtime_error(fmt::format("cannot open '{}': {}", name, std::strerror(errno)));
   }
-  const std::uint64_t payload = verify_checkpoint_frame(is, fs::file_size(file), name, true);
+  is.seekg(0, std::ios::end);
+  const auto size = static_cast<std::uint64_t>(is.tellg());
+  const std::uint64_t payload = verify_checkpoint_frame(is, size, name, true);
   ArchiveReader ar(is, payload);
   CheckpointHead head = read_checkpoint_head(is, ar, name, dir);
   check_folder_config(dir, head.cfg, name);
@@ -723,7 +737,6 @@ RunResult resume_simulation(const fs::path& dir, const std::vector<std::string>&
   }
   set_threads(cfg);
   options.out_dir = dir;
-  const DirLock lock = DirLock::acquire(dir, "run");
   const auto go = [&](auto e) {
     read_checkpoint_engine(e, ar, name);
     // config.toml first: once the old outputs are set aside, the folder describes this run.

@@ -191,12 +191,15 @@ void validate_initial_state(const Grains& g, const Config& cfg, const std::strin
                       "= {} m) from the box: is the file in metres, or the box?",
                       where(k), x.x(), x.y(), kMaxLateralWidths, w));
     }
-    if (x.z() < 0.0 || x.z() > kMaxColumns * column) {
+    // A mobile centre below the floor would be pushed up through it; a fixed grain may sit
+    // partly buried (a rough floor of spheres), down to its own length.
+    const double z_min = g.fixed[k] ? -s.b : 0.0;
+    if (x.z() < z_min || x.z() > kMaxColumns * column) {
       throw SetupError(
-          fmt::format("{}: z = {} m lies outside [0, {:g} x {} m] (the floor is at z = "
-                      "0; the column is max(domain.height, fluid.column_height)): is "
-                      "the file in metres?",
-                      where(k), x.z(), kMaxColumns, column));
+          fmt::format("{}: z = {} m lies outside [{}, {:g} x {} m] (the floor is at z = "
+                      "0, a fixed grain may reach b below it; the column is "
+                      "max(domain.height, fluid.column_height)): is the file in metres?",
+                      where(k), x.z(), z_min, kMaxColumns, column));
     }
     // A grain approaching another head-on at speed v overlaps it by v sqrt(m* / k_n), m* <= m / 2;
     // above the minor semi-axis the two pass through each other. Spin counts by its tip speed.
@@ -218,8 +221,9 @@ void validate_initial_state(const Grains& g, const Config& cfg, const std::strin
                     "analysis.profile_bin = {} m",
                     file, z_lo, z_hi, cfg.analysis.profile_bin));
   }
-  // Overlaps: a valid state (a settled packing overlaps by ~1e-4 a) has none near a tenth of a;
-  // the engine would fling such grains apart or stop at once with a runaway overlap.
+  // Overlaps: the engine stops at once on an overlap above its runaway limit (half the minor
+  // semi-axis), so such a state is refused here, naming the grains, instead of being blamed on
+  // the time step. A settled packing, even of soft contacts, stays well below it.
   const PeriodicXY box{w, w};
   for (const ContactRecord& c : find_contacts(g, box, k_n)) {
     const auto i = static_cast<std::size_t>(c.i);
@@ -228,8 +232,8 @@ void validate_initial_state(const Grains& g, const Config& cfg, const std::strin
     if (c.overlap > kMaxInitialOverlap * a) {
       throw SetupError(
           fmt::format("{}: grain id {} overlaps {} by {:.4g} m, {:.1f} % of the minor semi-axis "
-                      "(at most {:g} % "
-                      "in an initial state): the grains must not interpenetrate",
+                      "(at most {:g} %, where the engine would stop on a runaway overlap): the "
+                      "grains must not interpenetrate",
                       file, g.id[i],
                       c.j < 0 ? std::string("the floor")
                               : fmt::format("grain id {}", g.id[static_cast<std::size_t>(c.j)]),

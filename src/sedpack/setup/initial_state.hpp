@@ -74,11 +74,12 @@ void number_bottom_up(Grains& g, std::size_t first);
 /// Bounds on an initial state read from a CSV (validate_initial_state).
 inline constexpr double kMaxLateralWidths = 1e3;   ///< |x|, |y| in box widths
 inline constexpr double kMaxColumns = 10.0;        ///< z in columns above the floor
-inline constexpr double kMaxInitialOverlap = 0.1;  ///< overlap / minor semi-axis
+inline constexpr double kMaxInitialOverlap = 0.5;  ///< overlap / a: the engine's runaway limit
 
 /// Refuses (SetupError naming `file` and the grain id) a state that the engine could not run
 /// sensibly: a grain too long for the periodic box (4 b > domain.width), a centre more than
-/// kMaxLateralWidths widths away laterally, below the floor or above kMaxColumns columns, a
+/// kMaxLateralWidths widths away laterally, below the floor (a fixed grain: more than b below
+/// it) or above kMaxColumns columns, a
 /// speed or tip speed at which a head-on contact would overlap by more than the minor
 /// semi-axis, an overlap above kMaxInitialOverlap of the minor semi-axis, or a height span
 /// that analysis.profile_bin would cut into more than 1e6 bins.
