@@ -679,7 +679,7 @@ void check_folder_config(const fs::path& dir, const Config& embedded, const std:
   }
 }
 
-/// Before a resumed run continues, the outputs of its previous session (a finished run being
+/// Before a resumed run continues, the final outputs already in the folder (a finished run being
 /// extended) are renamed NAME.superseded: until the resumed run writes its own, nothing in the
 /// folder looks final (`sedpack sweep` takes a folder with summary.json for a finished case).
 void supersede_outputs(const fs::path& dir) {

@@ -1139,10 +1139,10 @@ int run_sweep(const SweepOptions& opt) {
 
   if (interrupted || stop_requested()) {
     if (stop_sig == 0) stop_sig = requested_signal();  // the stop came after the last pass
-    say(
-        fmt::format("sweep interrupted (signal {}): {} of {} cases finished in this session; run "
-                    "the same command again to continue",
-                    stop_sig, finished, todo.size()));
+    say(fmt::format(
+        "sweep interrupted (signal {}): {} of {} cases finished by this invocation; run "
+        "the same command again to continue",
+        stop_sig, finished, todo.size()));
     return sweep_interrupted_code(stop_sig);
   }
   if (!sharded) {
