@@ -149,6 +149,12 @@ std::int64_t read_integer(const toml::node& n, const std::string& key, const Sit
   return v;
 }
 
+bool read_bool(const toml::node& n, const std::string& key, const Site& site) {
+  const auto* b = n.as_boolean();
+  if (b == nullptr) fail(site, fmt::format("{} must be true or false, got {}", key, describe(n)));
+  return b->get();
+}
+
 const std::string& read_string(const toml::node& n, const std::string& key, const Site& site) {
   const auto* s = n.as_string();
   if (s == nullptr) fail(site, fmt::format("{} must be a string, got {}", key, describe(n)));
@@ -318,6 +324,16 @@ void apply_key(Config& c, const std::string& key, const toml::node& n, const Sit
     c.run.settle_time = read_number(n, key, site, kPositive, "s");
   } else if (key == "run.checkpoint_interval") {
     c.run.checkpoint_interval = read_number(n, key, site, kPositive, "s of wall time");
+  } else if (key == "run.sleep") {
+    c.run.sleep = read_bool(n, key, site);
+  } else if (key == "run.sleep_speed") {
+    c.run.sleep_speed = read_number(n, key, site, kPositive, "m/s");
+  } else if (key == "run.sleep_force_ratio") {
+    c.run.sleep_force_ratio = read_number(n, key, site, kPositive, "");
+  } else if (key == "run.sleep_wake_ratio") {
+    c.run.sleep_wake_ratio = read_number(n, key, site, kPositive, "");
+  } else if (key == "run.sleep_time") {
+    c.run.sleep_time = read_number(n, key, site, kPositive, "s");
     // [analysis]
   } else if (key == "analysis.slab_thickness") {
     c.analysis.slab_thickness = read_number(n, key, site, kPositive, "m");
@@ -650,6 +666,24 @@ void cross_check(const Config& c, const Site& site) {
                      "(b = r_v * alpha^(-2/3) = {} m)",
                      c.domain.height, 2.0 * b, b));
   }
+  // A grain asleep must be static by the stop criterion (docs/PHYSICS.md, "Sleeping"): it falls
+  // asleep below sleep_force_ratio, wakes at sleep_wake_ratio, and both must stay below the
+  // static criterion's force and torque ratios; its speed is zero while it sleeps.
+  if (c.run.sleep) {
+    const double settle = std::min(c.run.settle_force_ratio, c.run.settle_torque_ratio);
+    if (!(c.run.sleep_force_ratio < c.run.sleep_wake_ratio) ||
+        !(c.run.sleep_wake_ratio <= settle)) {
+      fail(site, fmt::format("run.sleep_force_ratio = {} and run.sleep_wake_ratio = {} must "
+                             "satisfy sleep_force_ratio < sleep_wake_ratio <= min("
+                             "run.settle_force_ratio, run.settle_torque_ratio) = {}, so that a "
+                             "grain asleep is static by the stop criterion",
+                             c.run.sleep_force_ratio, c.run.sleep_wake_ratio, settle));
+    }
+    if (!(c.run.sleep_speed <= c.run.settle_speed)) {
+      fail(site, fmt::format("run.sleep_speed = {} m/s must be at most run.settle_speed = {} m/s",
+                             c.run.sleep_speed, c.run.settle_speed));
+    }
+  }
   plausibility_check(c, shape, site);
 }
 
@@ -736,6 +770,11 @@ const std::vector<std::string>& config_keys() {
       "run.settle_speed",
       "run.settle_time",
       "run.checkpoint_interval",
+      "run.sleep",
+      "run.sleep_speed",
+      "run.sleep_force_ratio",
+      "run.sleep_wake_ratio",
+      "run.sleep_time",
       "analysis.slab_thickness",
       "analysis.slab",
       "analysis.profile_bin",
@@ -873,7 +912,12 @@ nlohmann::json config_to_json(const Config& c) {
                         {"settle_torque_ratio", c.run.settle_torque_ratio},
                         {"settle_speed", c.run.settle_speed},
                         {"settle_time", c.run.settle_time},
-                        {"checkpoint_interval", c.run.checkpoint_interval}};
+                        {"checkpoint_interval", c.run.checkpoint_interval},
+                        {"sleep", c.run.sleep},
+                        {"sleep_speed", c.run.sleep_speed},
+                        {"sleep_force_ratio", c.run.sleep_force_ratio},
+                        {"sleep_wake_ratio", c.run.sleep_wake_ratio},
+                        {"sleep_time", c.run.sleep_time}};
   if (c.run.time_step == 0.0) {
     run["time_step"] = "auto";
   } else {
@@ -943,6 +987,11 @@ std::string config_to_toml(const Config& c) {
   line("settle_speed", num(c.run.settle_speed));
   line("settle_time", num(c.run.settle_time));
   line("checkpoint_interval", num(c.run.checkpoint_interval));
+  line("sleep", c.run.sleep ? "true" : "false");
+  line("sleep_speed", num(c.run.sleep_speed));
+  line("sleep_force_ratio", num(c.run.sleep_force_ratio));
+  line("sleep_wake_ratio", num(c.run.sleep_wake_ratio));
+  line("sleep_time", num(c.run.sleep_time));
   t += "\n[analysis]\n";
   line("slab_thickness", num(c.analysis.slab_thickness));
   if (c.analysis.slab) {

@@ -76,6 +76,12 @@ struct RunParams {
   double settle_time = 0.05;   ///< [s] how long the criterion must hold `run.settle_time`
   double checkpoint_interval =
       60.0;  ///< [s of wall time] between checkpoints `run.checkpoint_interval`
+  // Sleeping (docs/PHYSICS.md, "Sleeping"): grains at rest stop being integrated.
+  bool sleep = false;                 ///< `run.sleep`
+  double sleep_speed = 1e-6;          ///< [m/s] |v| (and |w| r_v) below this `run.sleep_speed`
+  double sleep_force_ratio = 5e-3;    ///< |net F| / weight (torque alike) `run.sleep_force_ratio`
+  double sleep_wake_ratio = 1e-2;     ///< |net F| / weight that wakes `run.sleep_wake_ratio`
+  double sleep_time = 0.01;           ///< [s] at rest this long to sleep `run.sleep_time`
 };
 
 struct AnalysisParams {

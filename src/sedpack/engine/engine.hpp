@@ -44,6 +44,22 @@ struct SimulationError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Sleeping (docs/PHYSICS.md, "Sleeping"): a mobile grain that has been at rest for `steps`
+/// consecutive steps (speed and tip speed below `speed`, net force and torque below
+/// `force_ratio` of its buoyant weight, resp. weight times r_v) is no longer integrated: its
+/// velocities are zeroed, its position and orientation frozen, and every contact between two
+/// grains that are asleep or fixed keeps the force of its last evaluation (no PW solve, no law).
+/// Its net force is still summed every step; at or above `wake_ratio` (force or torque) it wakes.
+/// With wake_ratio at most the static criterion's ratios, a grain asleep is static by that
+/// criterion, so the stop rule and the analysis see no difference in kind.
+struct SleepSettings {
+  bool enabled = false;
+  double speed = 1e-6;        ///< [m/s]
+  double force_ratio = 5e-3;  ///< [-] to fall asleep
+  double wake_ratio = 1e-2;   ///< [-] to wake
+  std::int64_t steps = 1;     ///< [steps] at rest this long before sleeping
+};
+
 /// Settings the stepper needs, derived once from the Config (see make_engine_settings).
 struct EngineSettings {
   PeriodicXY box;
@@ -58,6 +74,7 @@ struct EngineSettings {
   /// [m] a grain whose |z| reaches this has left the domain: the run stops (SimulationError)
   /// before the pair list is rebuilt over an absurd extent.
   double z_limit = std::numeric_limits<double>::infinity();
+  SleepSettings sleep;
 };
 
 /// Contact time of the linear spring-dashpot and the time step "auto" (SPEC section 3): the
@@ -74,6 +91,8 @@ struct StepDiagnostics {
   double max_speed = 0.0;          ///< [m/s]
   std::int64_t contacts = 0;       ///< grain-grain + grain-floor contacts
   std::int64_t settled = 0;        ///< mobile grains meeting the static criterion
+  std::int64_t asleep = 0;         ///< mobile grains asleep (SleepSettings)
+  std::int64_t in_contact = 0;     ///< mobile grains with at least one contact
   double max_overlap_ratio = 0.0;  ///< max overlap / a
 };
 
@@ -155,6 +174,12 @@ class Engine {
     for (std::size_t k = 0; k < n; ++k) floor_law_[k] = law_.pair_constants(g_.mass[k]);
     floor_active_.assign(n, 0);
     motion_.assign(n, 0.0);
+    sleeping_ = s_.sleep.enabled;
+    rv_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) rv_[k] = g_.shape[k].equivalent_radius();
+    asleep_.assign(n, 0);
+    rest_steps_.assign(n, 0);
+    refresh_still();
     update_angular_velocity();
   }
 
@@ -171,6 +196,8 @@ class Engine {
   [[nodiscard]] Fluid& fluid() { return fluid_; }
   [[nodiscard]] const Fluid& fluid() const { return fluid_; }
   [[nodiscard]] const Timers& phase_timers() const { return timers_; }
+  /// 1 for a mobile grain asleep (SleepSettings), per grain.
+  [[nodiscard]] const std::vector<std::uint8_t>& asleep() const { return asleep_; }
   void reset_phase_timers() { timers_ = Timers{}; }
   void set_clock(double t, std::int64_t steps) {
     time_ = t;
@@ -211,6 +238,15 @@ class Engine {
     ar(floor_active_);
     ar(floor_fn_);
     ar(floor_ft_);
+    ar(asleep_);
+    ar(rest_steps_);
+    ar(still_);
+    // The per-pair slots, so that pairs frozen by sleeping stay frozen across a resume.
+    ar(pair_force_);
+    ar(pair_torque_a_);
+    ar(pair_torque_b_);
+    std::uint8_t dirty = slots_dirty_ ? 1 : 0;
+    ar(dirty);
     if constexpr (requires { fluid_.archive(ar); }) fluid_.archive(ar);  // a model with state
     std::uint8_t valid = forces_valid_ ? 1 : 0;
     ar(valid);
@@ -220,10 +256,12 @@ class Engine {
     pairs_.build_incidence(g_.size());
     update_pair_constants();
     refresh_motion();
+    // Slots saved before any force evaluation (or not matching the list) are rewritten.
+    slots_dirty_ = dirty != 0 || pair_force_.size() != pairs_.size() ||
+                   pair_active_.size() != pairs_.size();
     pair_force_.resize(pairs_.size());
     pair_torque_a_.resize(pairs_.size());
     pair_torque_b_.resize(pairs_.size());
-    slots_dirty_ = true;
     for (std::size_t k = 0; k < g_.size(); ++k) {
       set_shape(static_cast<std::int64_t>(k), long_axis(g_.q[k]));
     }
@@ -267,10 +305,16 @@ class Engine {
   [[nodiscard]] StepDiagnostics diagnostics(const SettleCriterion& c) const {
     StepDiagnostics d;
     const std::size_t n = g_.size();
-    for (std::size_t p = 0; p < pair_active_.size(); ++p) d.contacts += pair_active_[p];
+    std::vector<std::uint8_t> touched(floor_active_.begin(), floor_active_.end());
+    for (std::size_t p = 0; p < pair_active_.size(); ++p) {
+      d.contacts += pair_active_[p];
+      if (pair_active_[p]) touched[pairs_.i[p]] = touched[pairs_.j[p]] = 1;
+    }
     for (std::size_t k = 0; k < n; ++k) {
       d.contacts += floor_active_[k];
       if (g_.fixed[k]) continue;
+      d.asleep += asleep_[k];
+      d.in_contact += touched[k];
       const double ke = 0.5 * g_.mass[k] * g_.v[k].squaredNorm() +
                         0.5 * g_.angmom[k].dot(g_.angmom[k].cwiseQuotient(g_.inertia[k]));
       d.kinetic_energy += ke;
@@ -426,6 +470,9 @@ class Engine {
       if (!kDrift || (bad | moved) == 0) {
         const MinimumImage image = image_;  // a local copy: the pair loop's stores cannot alias it
         const bool slots_dirty = slots_dirty_;
+        // A pair of two still grains (asleep or fixed) keeps its last evaluation, unless the
+        // slots are to be rewritten (after a build or a load every pair is evaluated once).
+        const bool may_freeze = sleeping_ && !slots_dirty;
         if constexpr (!kShapesSet) {
 #pragma omp for schedule(static)
           for (std::int64_t k = 0; k < n; ++k) set_shape(k, long_axis(g_.q[k]));
@@ -450,9 +497,14 @@ class Engine {
           for (int m = 0; m < len; ++m) {
             const std::int64_t p = p0 + m;
             was_on[m] = slots_dirty ? 1 : pair_active_[p];
-            pair_active_[p] = 0;
             if (prefetch && p + kPairAhead < np) prefetch_pair(p + kPairAhead);
             const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
+            if (may_freeze && (still_[a] & still_[b]) != 0) {
+              // Frozen: pair_active_ and the slots stand; its overlap still counts in the max.
+              overlap_max = std::max(overlap_max, pair_overlap_[p]);
+              continue;
+            }
+            pair_active_[p] = 0;
             const Vec3 d = image(g_.x[b] - g_.x[a]);
             const double rr = pair_shapes_.radius[a] + pair_shapes_.radius[b];
             // Only the bounding spheres: the list holds just the pairs whose capsules were within
@@ -705,14 +757,61 @@ class Engine {
   }
 
   /// kick(h) and store_net_force of grain k (the loop after the gather in compute_forces).
+  /// With sleeping on, also the grain's sleep and wake decisions (SleepSettings): per grain,
+  /// from its own state only, so the same for any thread count.
   [[gnu::always_inline]] void kick_store_grain(std::int64_t k, double h) {
     if (g_.fixed[k]) {
       g_.force[k].setZero();
       g_.torque[k].setZero();
       return;
     }
+    if (sleeping_ && asleep_[k]) {
+      store_net_force(k);  // at rest: the drag of v = 0
+      // Its contacts were evaluated with v = 0 in this step's pair loop: from the next step on,
+      // those with other still grains keep these forces (no dashpot term of the last motion).
+      still_[k] = 1;
+      if (!below(k, s_.sleep.wake_ratio)) {
+        asleep_[k] = 0;
+        still_[k] = 0;
+        rest_steps_[k] = 0;
+        // The next step's first kick reads the cached factor of the current beta (kick_grain).
+        const double im = inv_mass_[k];
+        kick_vf_[k] = h * im * relax_factor(beta_[k] * h * im);
+      }
+      return;
+    }
     kick_grain(k, h, false);
     store_net_force(k);
+    if (sleeping_) update_rest(k);
+  }
+  /// |net F| and |net T| of grain k below `ratio` of its weight (times r_v for the torque).
+  [[nodiscard]] bool below(std::int64_t k, double ratio) const {
+    const double w = weight_ref_[k];
+    const double rv = rv_[k];
+    return g_.force[k].norm() < ratio * w && g_.torque[k].norm() < ratio * w * rv;
+  }
+  /// Counts grain k's steps at rest; after s_.sleep.steps of them it falls asleep.
+  void update_rest(std::int64_t k) {
+    const double rv = rv_[k];
+    const double vmax = s_.sleep.speed;
+    const bool rest = g_.v[k].squaredNorm() < vmax * vmax &&
+                      g_.w[k].squaredNorm() * rv * rv < vmax * vmax &&
+                      below(k, s_.sleep.force_ratio);
+    if (!rest) {
+      rest_steps_[k] = 0;
+      return;
+    }
+    if (++rest_steps_[k] < s_.sleep.steps) return;
+    asleep_[k] = 1;  // still_ only after one evaluation at rest (the asleep branch above)
+    g_.v[k].setZero();
+    g_.w[k].setZero();
+    g_.angmom[k].setZero();
+    store_net_force(k);
+  }
+  /// still_ from fixed and asleep_.
+  void refresh_still() {
+    still_.resize(g_.size());
+    for (std::size_t k = 0; k < g_.size(); ++k) still_[k] = (g_.fixed[k] || asleep_[k]) ? 1 : 0;
   }
 
   /// Rotation of the free rotor about body axis c by angle omega_c * h, with the body-frame
@@ -820,6 +919,8 @@ class Engine {
   /// kick_drift's work for grain k; sets bad / moved (never clears them).
   [[gnu::always_inline]] void drift_one(std::int64_t k, double hk, double hd, bool cached_vf,
                                         bool have_ref, int& bad, int& moved) {
+    // A grain asleep does not move: its shape (os_) and its motion since the build stand.
+    if (sleeping_ && asleep_[k]) return;
     if (!g_.fixed[k]) {
       kick_grain<false>(k, hk, cached_vf);  // drift_grain sets w
       if (!drift_grain(k, hd)) bad = 1;
@@ -863,6 +964,8 @@ class Engine {
               g_.id.size() == n && floor_spring_.size() == n && f_ext_.size() == n &&
               t_ext_.size() == n && u_fluid_.size() == n && beta_.size() == n &&
               floor_active_.size() == n && sized(floor_fn_, n) && sized(floor_ft_, n) &&
+              asleep_.size() == n && rest_steps_.size() == n && still_.size() == n &&
+              sized(pair_force_, np) && sized(pair_torque_a_, np) && sized(pair_torque_b_, np) &&
               pairs_.j.size() == np && pairs_.lambda.size() == np && pairs_.spring.size() == np &&
               pairs_.gap.size() == np && sized(pair_active_, np) && sized(pair_fn_, np) &&
               sized(pair_ft_, np) && sized(pair_overlap_, np) &&
@@ -982,6 +1085,7 @@ class Engine {
                     kPairLoopPW.step_tolerance == PWSettings{}.step_tolerance,
                 "perram_wertheim_x2 implements these settings only");
   bool parallel_ = true;
+  bool sleeping_ = false;  ///< s_.sleep.enabled
   MinimumImage image_;  ///< s_.box with cached reciprocal periods (the hot loops' minimum image)
   [[no_unique_address]] Timers timers_;
   Grains g_;
@@ -1023,6 +1127,11 @@ class Engine {
   std::vector<Vec3> floor_spring_;
   std::vector<std::uint8_t> floor_active_;
   std::vector<double> floor_fn_, floor_ft_;
+  // sleeping (SleepSettings; archived, so a resumed run continues bit for bit)
+  std::vector<std::uint8_t> asleep_;      ///< mobile grain asleep
+  std::vector<std::int32_t> rest_steps_;  ///< consecutive steps at rest (awake grains)
+  std::vector<std::uint8_t> still_;       ///< fixed or asleep (derived)
+  std::vector<double> rv_;                ///< equivalent radius r_v [m] (cold)
 };
 
 }  // namespace sedpack

@@ -1,6 +1,8 @@
 #include "sedpack/engine/factory.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 
 #include "sedpack/config/config.hpp"
 
@@ -18,6 +20,13 @@ EngineSettings make_engine_settings(const Config& cfg, double dt) {
   // 100 columns: far beyond any grain of a valid state (an initial CSV may reach 10 columns,
   // setup/initial_state.cpp), so only a diverging grain meets it.
   s.z_limit = 100.0 * std::max(cfg.domain.height, cfg.fluid.column_height);
+  s.sleep.enabled = cfg.run.sleep;
+  s.sleep.speed = cfg.run.sleep_speed;
+  s.sleep.force_ratio = cfg.run.sleep_force_ratio;
+  s.sleep.wake_ratio = cfg.run.sleep_wake_ratio;
+  // At most 2^31 - 1 steps (the engine counts them in 32 bits; ~1e3 s at a 1 us step).
+  s.sleep.steps = std::clamp<std::int64_t>(std::llround(std::min(cfg.run.sleep_time / dt, 2e9)), 1,
+                                           INT32_MAX);
   return s;
 }
 

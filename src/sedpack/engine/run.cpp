@@ -23,6 +23,7 @@
 #include "sedpack/config/config.hpp"
 #include "sedpack/engine/checkpoint.hpp"
 #include "sedpack/engine/factory.hpp"
+#include "sedpack/engine/stages.hpp"
 #include "sedpack/io/atomic_file.hpp"
 #include "sedpack/io/contacts_csv.hpp"
 #include "sedpack/io/dir_lock.hpp"
@@ -73,12 +74,14 @@ struct DriverState {
   double wall_before = 0.0;    ///< wall seconds of earlier sessions of this run
   double dt = 0.0;
   double contact_time = 0.0;
+  StageTimes stages;  ///< time per stage of the run so far (engine/stages.hpp)
   template <class Ar>
   void archive(Ar& ar) {
     ar(settle_since);
     ar(wall_before);
     ar(dt);
     ar(contact_time);
+    ar(stages);
   }
 };
 
@@ -283,7 +286,7 @@ class Driver {
                                cfg_.run.settle_speed};
     SeriesWriter series(dir / "series.csv",
                         {"t", "kinetic_energy", "max_speed", "contacts", "settled_grains",
-                         "max_overlap_ratio", "pair_list_builds"},
+                         "max_overlap_ratio", "pair_list_builds", "asleep_grains"},
                         resumed_, e_.time());
     // On resume, frames after the checkpoint are dropped. So is the one at the checkpoint itself
     // unless it is a regular frame (step a multiple of the frame period): the end-of-session
@@ -306,6 +309,9 @@ class Driver {
     }
     const std::int64_t steps0 = e_.steps();
     const double time0 = e_.time();
+    auto row_wall = t0;  // the last series row: the stage table's intervals start there
+    std::int64_t row_steps = steps0;
+    double row_time = time0;
     StopReason reason = StopReason::MaxTime;
     for (;;) {
       if (opt_.stop && opt_.stop->load()) {
@@ -334,6 +340,13 @@ class Driver {
         const StepDiagnostics d = e_.diagnostics(crit);
         emit_series(series, d);
         settled_now_ = d.settled;
+        asleep_now_ = d.asleep;
+        const auto now = Clock::now();
+        stage_now_ = ds_.stages.classify(d, n_mobile_);
+        ds_.stages.add(stage_now_, e_.time() - row_time, seconds(now - row_wall), s - row_steps);
+        row_wall = now;
+        row_time = e_.time();
+        row_steps = s;
         if (d.settled == n_mobile_) {
           if (ds_.settle_since < 0.0) ds_.settle_since = e_.time();
           if (e_.time() - ds_.settle_since >= cfg_.run.settle_time - 0.5 * dt) {
@@ -343,7 +356,6 @@ class Driver {
         } else {
           ds_.settle_since = -1.0;
         }
-        const auto now = Clock::now();
         // The first checkpoint at the first series row, then one per checkpoint_interval: a
         // job killed (or stopped by SIGKILL after its scheduler's SIGTERM) early still has a
         // state to resume from.
@@ -401,7 +413,8 @@ class Driver {
                           static_cast<double>(d.contacts),
                           static_cast<double>(d.settled),
                           d.max_overlap_ratio,
-                          static_cast<double>(e_.pairs().builds)};
+                          static_cast<double>(e_.pairs().builds),
+                          static_cast<double>(d.asleep)};
     series.row(row);
   }
 
@@ -416,8 +429,15 @@ class Driver {
                               static_cast<double>(steps) * wall);
     }
     const std::string line = fmt::format(
-        "t = {:.4f} s of max {:.4g} s | settled {}/{} | {:.3g} grain-steps/s | ETA <= {:.0f} s",
-        e_.time(), cfg_.run.max_time, settled_now_, n_mobile_, rate, eta);
+        "t = {:.4f} s of max {:.4g} s | {} | settled {}/{}{} | {:.3g} grain-steps/s | ETA <= "
+        "{:.0f} s",
+        e_.time(), cfg_.run.max_time, kStageNames[static_cast<int>(stage_now_)], settled_now_,
+        n_mobile_,
+        cfg_.run.sleep ? fmt::format(", asleep {:.0f} %", 100.0 * static_cast<double>(asleep_now_) /
+                                                              static_cast<double>(
+                                                                  std::max<std::int64_t>(1, n_mobile_)))
+                       : std::string(),
+        rate, eta);
     if (tty_) {
       std::fprintf(stderr, "\r%s   ", line.c_str());
     } else {
@@ -460,6 +480,16 @@ class Driver {
     j["threads"] = omp_get_max_threads();
     j["n_grains_total"] = r.n_grains;
     j["pair_list_builds"] = e_.pairs().builds;
+    {
+      nlohmann::json st = nlohmann::json::object();
+      for (int i = 0; i < static_cast<int>(Stage::Count); ++i) {
+        st[std::string(kStageNames[i])] = {{"sim_time", ds_.stages.sim[i]},
+                                           {"wall_seconds", ds_.stages.wall[i]},
+                                           {"steps", ds_.stages.steps[i]}};
+      }
+      j["stages"] = st;
+    }
+    j["asleep_grains"] = e_.diagnostics(SettleCriterion{}).asleep;
     if constexpr (requires { e_.fluid().updates(); }) {
       const auto& f = e_.fluid();
       j["fluid"] = {{"grid", {f.grid().nx, f.grid().ny, f.grid().nz}},
@@ -480,6 +510,8 @@ class Driver {
   bool printed_progress_ = false;
   std::int64_t n_mobile_ = 0;
   std::int64_t settled_now_ = 0;
+  std::int64_t asleep_now_ = 0;
+  Stage stage_now_ = Stage::Fall;
   std::int64_t ckpt_step_ = -1;  ///< step of the checkpoint now on disk for this run, -1: none
   double ckpt_time_ = 0.0;
 };
