@@ -1,13 +1,14 @@
 // Time to a packing (docs/PERFORMANCE.md, "Time to a packing"): runs one case from its config to
 // the static end state (or run.max_time) with the engine's phase timers, and prints the wall
 // time of each stage of the run (engine/stages.hpp) split by phase, with the grain-steps per
-// second of each stage and the share of grains asleep at its end.
+// second of each stage, the share of grains asleep at its end and the mean share on long steps.
 //
 //   build/bench/time_to_packing CONFIG.toml [--set key=value ...]
 //
 // The stage of each series interval is found exactly as `sedpack run` finds it (the same
 // StageTimes, the same static criterion at the same rows), so the table splits the wall time
 // that the run itself reports. Quiescent fluid only (the engine type carries the timers).
+#include <fmt/format.h>
 #include <omp.h>
 
 #include <chrono>
@@ -67,6 +68,8 @@ int main(int argc, char** argv) {
     StageTimes st;
     double phase[kStages][kPhases] = {};
     double asleep_end[kStages] = {};
+    double long_sum[kStages] = {};
+    std::int64_t rows[kStages] = {};
     double settle_since = -1.0;
     using Clock = std::chrono::steady_clock;
     e.refresh_forces();
@@ -78,6 +81,7 @@ int main(int argc, char** argv) {
     while (e.time() < cfg.run.max_time - 0.5 * dt) {
       e.step();
       if (e.steps() % n_series != 0) continue;
+      e.synchronize();
       const StepDiagnostics d = e.diagnostics(crit);
       const auto now = Clock::now();
       const Stage stage = st.classify(d, n_mobile);
@@ -90,6 +94,8 @@ int main(int argc, char** argv) {
         last_phase[p] = sec;
       }
       asleep_end[i] = static_cast<double>(d.asleep) / static_cast<double>(n_mobile);
+      long_sum[i] += static_cast<double>(d.long_steps) / static_cast<double>(n_mobile);
+      ++rows[i];
       row_wall = now;
       row_time = e.time();
       row_steps = e.steps();
@@ -103,11 +109,16 @@ int main(int argc, char** argv) {
         settle_since = -1.0;
       }
     }
-    std::printf("%s: %lld mobile grains, dt = %.3g s, %d threads, sleep %s; %s after %.4g s\n",
-                argv[1], static_cast<long long>(n_mobile), dt, omp_get_max_threads(),
-                cfg.run.sleep ? "on" : "off", settled ? "settled" : "stopped", e.time());
-    std::printf("%-14s %9s %9s %12s %9s %9s %9s %9s %9s %8s\n", "stage", "sim [s]", "wall [s]",
-                "grain-st/s", "neighb", "pairs", "gather", "integr", "other", "asleep");
+    std::printf(
+        "%s: %lld mobile grains, dt = %.3g s, %d threads, sleep %s, long steps %s; %s after "
+        "%.4g s\n",
+        argv[1], static_cast<long long>(n_mobile), dt, omp_get_max_threads(),
+        cfg.run.sleep ? "on" : "off",
+        cfg.run.multirate ? fmt::format("{} steps", cfg.run.multirate_steps).c_str() : "off",
+        settled ? "settled" : "stopped", e.time());
+    std::printf("%-14s %9s %9s %12s %9s %9s %9s %9s %9s %8s %8s\n", "stage", "sim [s]",
+                "wall [s]", "grain-st/s", "neighb", "pairs", "gather", "integr", "other",
+                "asleep", "long");
     double total_wall = 0.0;
     for (int i = 0; i < kStages; ++i) {
       total_wall += st.wall[i];
@@ -116,14 +127,15 @@ int main(int argc, char** argv) {
       const double rate = st.wall[i] > 0 ? static_cast<double>(st.steps[i]) *
                                                static_cast<double>(n_mobile) / st.wall[i]
                                          : 0.0;
-      std::printf("%-14s %9.4g %9.4g %12.3g %9.3g %9.3g %9.3g %9.3g %9.3g %7.0f%%\n",
+      std::printf("%-14s %9.4g %9.4g %12.3g %9.3g %9.3g %9.3g %9.3g %9.3g %7.0f%% %7.0f%%\n",
                   std::string(kStageNames[i]).c_str(), st.sim[i], st.wall[i], rate,
                   phase[i][static_cast<int>(Phase::Neighbour)],
                   phase[i][static_cast<int>(Phase::PairLoop)],
                   phase[i][static_cast<int>(Phase::Gather)],
                   phase[i][static_cast<int>(Phase::Integrate)] +
                       phase[i][static_cast<int>(Phase::Shapes)],
-                  st.wall[i] - timed, 100.0 * asleep_end[i]);
+                  st.wall[i] - timed, 100.0 * asleep_end[i],
+                  rows[i] > 0 ? 100.0 * long_sum[i] / static_cast<double>(rows[i]) : 0.0);
     }
     std::printf("total wall %.4g s\n", total_wall);
   } catch (const std::exception& ex) {

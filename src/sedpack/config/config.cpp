@@ -334,6 +334,10 @@ void apply_key(Config& c, const std::string& key, const toml::node& n, const Sit
     c.run.sleep_wake_ratio = read_number(n, key, site, kPositive, "");
   } else if (key == "run.sleep_time") {
     c.run.sleep_time = read_number(n, key, site, kPositive, "s");
+  } else if (key == "run.multirate") {
+    c.run.multirate = read_bool(n, key, site);
+  } else if (key == "run.multirate_steps") {
+    c.run.multirate_steps = read_integer(n, key, site, 2, 100000);
     // [analysis]
   } else if (key == "analysis.slab_thickness") {
     c.analysis.slab_thickness = read_number(n, key, site, kPositive, "m");
@@ -684,6 +688,10 @@ void cross_check(const Config& c, const Site& site) {
                              c.run.sleep_speed, c.run.settle_speed));
     }
   }
+  if (c.run.multirate && c.fluid.model != FluidModel::Quiescent) {
+    fail(site, "run.multirate = true needs fluid.model = \"quiescent\" (a grain on a long step "
+               "does not exchange momentum with the coupled fluid every step)");
+  }
   plausibility_check(c, shape, site);
 }
 
@@ -775,6 +783,8 @@ const std::vector<std::string>& config_keys() {
       "run.sleep_force_ratio",
       "run.sleep_wake_ratio",
       "run.sleep_time",
+      "run.multirate",
+      "run.multirate_steps",
       "analysis.slab_thickness",
       "analysis.slab",
       "analysis.profile_bin",
@@ -917,7 +927,9 @@ nlohmann::json config_to_json(const Config& c) {
                         {"sleep_speed", c.run.sleep_speed},
                         {"sleep_force_ratio", c.run.sleep_force_ratio},
                         {"sleep_wake_ratio", c.run.sleep_wake_ratio},
-                        {"sleep_time", c.run.sleep_time}};
+                        {"sleep_time", c.run.sleep_time},
+                        {"multirate", c.run.multirate},
+                        {"multirate_steps", c.run.multirate_steps}};
   if (c.run.time_step == 0.0) {
     run["time_step"] = "auto";
   } else {
@@ -992,6 +1004,8 @@ std::string config_to_toml(const Config& c) {
   line("sleep_force_ratio", num(c.run.sleep_force_ratio));
   line("sleep_wake_ratio", num(c.run.sleep_wake_ratio));
   line("sleep_time", num(c.run.sleep_time));
+  line("multirate", c.run.multirate ? "true" : "false");
+  line("multirate_steps", std::to_string(c.run.multirate_steps));
   t += "\n[analysis]\n";
   line("slab_thickness", num(c.analysis.slab_thickness));
   if (c.analysis.slab) {

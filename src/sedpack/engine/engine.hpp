@@ -60,6 +60,18 @@ struct SleepSettings {
   std::int64_t steps = 1;     ///< [steps] at rest this long before sleeping
 };
 
+/// Long steps for free grains (docs/PHYSICS.md, "Long steps for free grains"): every `substeps`
+/// steps the engine picks the mobile grains that cannot touch anything over the next `substeps`
+/// steps (no contact, every listed neighbour and the floor farther than the grains can close in
+/// that time, and the grain cannot make the pair list stale), leaves them out of every loop of
+/// those steps, and then advances them over the whole interval at once with the exact solution
+/// of gravity, buoyancy and linear drag (drag coefficient of the interval's first step).
+/// Quiescent fluid only.
+struct MultirateSettings {
+  bool enabled = false;
+  std::int64_t substeps = 50;  ///< [steps] the long step
+};
+
 /// Settings the stepper needs, derived once from the Config (see make_engine_settings).
 struct EngineSettings {
   PeriodicXY box;
@@ -75,6 +87,7 @@ struct EngineSettings {
   /// before the pair list is rebuilt over an absurd extent.
   double z_limit = std::numeric_limits<double>::infinity();
   SleepSettings sleep;
+  MultirateSettings multirate;
 };
 
 /// Contact time of the linear spring-dashpot and the time step "auto" (SPEC section 3): the
@@ -93,6 +106,7 @@ struct StepDiagnostics {
   std::int64_t settled = 0;        ///< mobile grains meeting the static criterion
   std::int64_t asleep = 0;         ///< mobile grains asleep (SleepSettings)
   std::int64_t in_contact = 0;     ///< mobile grains with at least one contact
+  std::int64_t long_steps = 0;     ///< grains on the last long step (MultirateSettings)
   double max_overlap_ratio = 0.0;  ///< max overlap / a
 };
 
@@ -175,6 +189,11 @@ class Engine {
     floor_active_.assign(n, 0);
     motion_.assign(n, 0.0);
     sleeping_ = s_.sleep.enabled;
+    multirate_ = s_.multirate.enabled && s_.multirate.substeps > 1;
+    if (multirate_ && !kFusedStep) {
+      throw std::invalid_argument("long steps for free grains need the quiescent fluid");
+    }
+    free_.assign(n, 0);
     rv_.resize(n);
     for (std::size_t k = 0; k < n; ++k) rv_[k] = g_.shape[k].equivalent_radius();
     asleep_.assign(n, 0);
@@ -196,6 +215,8 @@ class Engine {
   [[nodiscard]] Fluid& fluid() { return fluid_; }
   [[nodiscard]] const Fluid& fluid() const { return fluid_; }
   [[nodiscard]] const Timers& phase_timers() const { return timers_; }
+  /// 1 for a grain on the long step in progress (MultirateSettings), per grain.
+  [[nodiscard]] const std::vector<std::uint8_t>& on_long_step() const { return free_; }
   /// 1 for a mobile grain asleep (SleepSettings), per grain.
   [[nodiscard]] const std::vector<std::uint8_t>& asleep() const { return asleep_; }
   void reset_phase_timers() { timers_ = Timers{}; }
@@ -247,6 +268,15 @@ class Engine {
     ar(pair_torque_b_);
     std::uint8_t dirty = slots_dirty_ ? 1 : 0;
     ar(dirty);
+    // the long step in progress (a run interrupted in one continues it)
+    ar(free_);
+    ar(macro_left_);
+    ar(macro_done_);
+    ar(macro_ub_);
+    ar(macro_free_);
+    std::uint8_t abort = macro_abort_ ? 1 : 0;
+    ar(abort);
+    macro_abort_ = abort != 0;
     if constexpr (requires { fluid_.archive(ar); }) fluid_.archive(ar);  // a model with state
     std::uint8_t valid = forces_valid_ ? 1 : 0;
     ar(valid);
@@ -269,6 +299,43 @@ class Engine {
 
   /// Advances one time step.
   void step() {
+    if (!multirate_) {
+      step_once();
+      return;
+    }
+    if (!forces_valid_) {
+      prepare_pairs();
+      compute_forces();
+    }
+    if (macro_left_ == 0) begin_long_step();
+    step_once();
+    ++macro_done_;
+    if (--macro_left_ == 0 || macro_abort_) synchronize();
+  }
+
+  /// Ends the long step in progress (MultirateSettings): every grain on it is advanced to the
+  /// current time. Every state read from outside (diagnostics, outputs) must follow a call;
+  /// a no-op when no long step is in progress.
+  void synchronize() {
+    if (macro_done_ > 0) {
+      const auto n = static_cast<std::int64_t>(g_.size());
+      const double h = static_cast<double>(macro_done_) * s_.dt;
+      int bad = 0;
+#pragma omp parallel for schedule(static) reduction(| : bad) if (parallel_)
+      for (std::int64_t k = 0; k < n; ++k) {
+        if (!free_[k]) continue;
+        if (!advance_free_grain(k, h)) bad = 1;
+        free_[k] = 0;
+      }
+      check_finite(bad);
+    }
+    macro_left_ = 0;
+    macro_done_ = 0;
+    macro_abort_ = false;
+  }
+
+ private:
+  void step_once() {
     const double dt = s_.dt;
     if (!forces_valid_) {
       prepare_pairs();
@@ -294,6 +361,141 @@ class Engine {
     compute_forces<true, true>(0.5 * dt);
   }
 
+  /// Picks the grains of the next long step (MultirateSettings): per grain, from the current
+  /// state only (the same for any thread count). Needs valid forces (beta_, f_ext_, contacts).
+  void begin_long_step() {
+    const auto n = static_cast<std::int64_t>(g_.size());
+    const double H = static_cast<double>(s_.multirate.substeps) * s_.dt;
+    // A bound on the speed of every grain's surface points over the long step, |v| + b |w|:
+    // twice the fastest now plus what gravity adds in H. A grain that exceeds it ends the long
+    // step after the step in which it does (drift_one).
+    double smax = 0.0;
+    for (std::int64_t k = 0; k < n; ++k) {
+      if (!g_.fixed[k]) smax = std::max(smax, surface_speed(k));
+    }
+    const double ub = 2.0 * (smax + s_.gravity.norm() * H);
+    macro_ub_ = ub;
+    const double reach = ub * H;
+    const bool have_ref = pairs_.x_ref.size() == g_.size() && pairs_.u_ref.size() == g_.size();
+    std::int64_t count = 0;
+#pragma omp parallel for schedule(static) reduction(+ : count) if (parallel_)
+    for (std::int64_t k = 0; k < n; ++k) {
+      free_[k] = have_ref && is_free(k, reach, H) ? 1 : 0;
+      count += free_[k];
+    }
+    macro_free_ = count;
+    macro_left_ = s_.multirate.substeps;
+    macro_done_ = 0;
+    macro_abort_ = false;
+  }
+  /// Grain k cannot touch anything over the long step H in which no grain moves more than
+  /// `reach`: no contact now; the floor and every listed neighbour's bounding sphere farther
+  /// than that; and its motion since the list's build stays below skin / 2 (so no pair that the
+  /// list left out can touch it, and it cannot make the list stale).
+  [[nodiscard]] bool is_free(std::int64_t k, double reach, double H) const {
+    (void)H;
+    if (g_.fixed[k] || asleep_[k] || floor_active_[k]) return false;
+    const double b = pair_shapes_.radius[k];
+    if (g_.x[k].z() - b - s_.floor_z <= reach) return false;
+    // GrainMotion::body grows at most at the surface speed, so by at most `reach`.
+    if (motion_[k] + reach >= 0.5 * s_.skin) return false;
+    for (std::int32_t e = pairs_.offset[k]; e < pairs_.offset[k + 1]; ++e) {
+      const std::int32_t p = pairs_.incident[e];
+      if (pair_active_[p]) return false;
+      const std::int32_t j = pairs_.i[p] == k ? pairs_.j[p] : pairs_.i[p];
+      // The gap now is at least the bounding spheres' gap, and at least the pair's separation
+      // certificate less both grains' motions since the build (PairList::gap).
+      double gap = image_(g_.x[j] - g_.x[k]).norm() - b - pair_shapes_.radius[j];
+      if (pairs_.gap[p] >= 0.0) gap = std::max(gap, pairs_.gap[p] - (motion_[k] + motion_[j]));
+      if (gap <= 2.0 * reach) return false;
+    }
+    return true;
+  }
+  /// The fluid's forces on grain k (the gather's last part): buoyancy into F, the drag
+  /// coefficient beta_ and the fluid velocity u_fluid_, the vorticity torque into T.
+  [[gnu::always_inline]] void add_fluid_forces(std::int64_t k, Vec3& F, Vec3& T) {
+    beta_[k] = 0.0;
+    if (dry()) return;
+    const FluidSample fs = fluid_.sample(static_cast<std::size_t>(k), g_.x[k]);
+    F -= volume_[k] * fs.grad_p;  // pressure gradient: buoyancy in a fluid at rest
+    const Vec3 rel = fs.u - g_.v[k];
+    const double speed = rel.norm();
+    const Vec3 dir = speed > 0.0 ? Vec3(rel / speed) : Vec3(Vec3::UnitZ());
+    const double aperp = g_.shape[k].projected_area(os_[k].u, dir);
+    const double area = s_.drag_area == DragArea::Projected ? aperp : drag_[k].ref_area;
+    beta_[k] = fs.eps < 1.0 ? di_felice_beta(s_.fluid_density, s_.viscosity, speed, aperp, area,
+                                             drag_[k], fs.eps)
+                            : drag_beta(s_.fluid_density, s_.viscosity, speed, aperp, area,
+                                        drag_[k]);
+    u_fluid_[k] = fs.u;
+    T += gamma_[k] * fs.half_curl;
+    fluid_.deposit(static_cast<std::size_t>(k), beta_[k] * rel, beta_[k]);
+  }
+  /// |v| + b |w| of grain k: no point of its surface moves faster.
+  [[nodiscard]] double surface_speed(std::int64_t k) const {
+    return g_.v[k].norm() + pair_shapes_.radius[k] * g_.w[k].norm();
+  }
+  /// Free grain k over h: gravity and buoyancy (f_ext_) and linear drag with the frozen beta_,
+  /// exactly; its rotation decays under the rotational drag (the free rotor turned by the mean
+  /// angular momentum of the interval). False when the state became non-finite.
+  bool advance_free_grain(std::int64_t k, double h) {
+    const double im = inv_mass_[k];
+    const double beta = beta_[k];
+    Vec3& v = g_.v[k];
+    Vec3& x = g_.x[k];
+    if (beta > 0.0) {
+      const double rate = beta * im;
+      const double decay = std::exp(-rate * h);
+      const Vec3 v_inf = u_fluid_[k] + f_ext_[k] / beta;
+      x = s_.box.wrap(x + h * v_inf + ((-std::expm1(-rate * h)) / rate) * (v - v_inf));
+      v = v_inf + decay * (v - v_inf);
+    } else {
+      const Vec3 acc = im * f_ext_[k];
+      x = s_.box.wrap(x + h * v + (0.5 * h * h) * acc);
+      v += h * acc;
+    }
+    Vec3& L = g_.angmom[k];
+    const Vec3& I = g_.inertia[k];
+    Vec3 mean = L, end = L;
+    for (int c = 0; c < 3; ++c) {
+      const double r = gamma_[k] / I[c] * h;
+      if (r > 0.0) {
+        mean[c] = L[c] * relax_factor(r);
+        end[c] = L[c] * std::exp(-r);
+      }
+    }
+    Quat& q = g_.q[k];
+    if (symmetric_top_[k]) {
+      rotate_symmetric_top(q, mean, inv_iperp_[k], spin_coef_[k], h);
+    } else {
+      rotate_no_squish(q, mean, I, h);
+    }
+    q.normalize();
+    if (symmetric_top_[k]) {  // the body-frame counter-rotation of the spin, as for `mean`
+      double c2, s2;
+      half_angle(0.5 * h * mean.z() * spin_coef_[k], c2, s2);
+      const double ct = c2 * c2 - s2 * s2, st = 2.0 * s2 * c2;
+      const double l0 = end.x(), l1 = end.y();
+      end.x() = ct * l0 + st * l1;
+      end.y() = -st * l0 + ct * l1;
+    }
+    L = end;
+    g_.w[k] = rotate(q, L.cwiseQuotient(I));
+    set_shape(k, long_axis(q));
+    // Its forces at the new state, as the gather would find them (it touches nothing): the
+    // next step's first kick and the next long step start from them.
+    Vec3 F = g_.mass[k] * s_.gravity;
+    Vec3 T = Vec3::Zero();
+    add_fluid_forces(k, F, T);
+    f_ext_[k] = F;
+    t_ext_[k] = T;
+    const double im2 = inv_mass_[k];
+    kick_vf_[k] = 0.5 * s_.dt * im2 * relax_factor(beta_[k] * 0.5 * s_.dt * im2);
+    store_net_force(k);
+    return x.allFinite() && v.allFinite() && L.allFinite() && std::abs(x.z()) < s_.z_limit;
+  }
+
+ public:
   /// Evaluates forces for the current state without moving (for a fresh or loaded state).
   void refresh_forces() {
     prepare_pairs();
@@ -322,6 +524,7 @@ class Engine {
       if (is_settled(k, c)) ++d.settled;
     }
     d.max_overlap_ratio = max_overlap_ratio_;
+    d.long_steps = macro_free_;
     return d;
   }
 
@@ -467,12 +670,13 @@ class Engine {
         lap_in_region(Phase::Integrate, t0);
       }
       // bad and moved are complete for every thread since the drift loop's barrier.
-      if (!kDrift || (bad | moved) == 0) {
+      if (!kDrift || (bad | (moved & 1)) == 0) {
         const MinimumImage image = image_;  // a local copy: the pair loop's stores cannot alias it
         const bool slots_dirty = slots_dirty_;
         // A pair of two still grains (asleep or fixed) keeps its last evaluation, unless the
         // slots are to be rewritten (after a build or a load every pair is evaluated once).
         const bool may_freeze = sleeping_ && !slots_dirty;
+        const bool long_step = macro_left_ > 0;
         if constexpr (!kShapesSet) {
 #pragma omp for schedule(static)
           for (std::int64_t k = 0; k < n; ++k) set_shape(k, long_axis(g_.q[k]));
@@ -505,6 +709,7 @@ class Engine {
               continue;
             }
             pair_active_[p] = 0;
+            if (long_step && (free_[a] | free_[b]) != 0) continue;  // cannot touch (is_free)
             const Vec3 d = image(g_.x[b] - g_.x[a]);
             const double rr = pair_shapes_.radius[a] + pair_shapes_.radius[b];
             // Only the bounding spheres: the list holds just the pairs whose capsules were within
@@ -611,6 +816,7 @@ class Engine {
           floor_active_[k] = 0;
           floor_fn_[k] = 0.0;
           floor_ft_[k] = 0.0;
+          if (free_[k]) continue;  // on a long step: the forces of its first step stand
           if (g_.fixed[k]) {
             f_ext_[k].setZero();
             t_ext_[k].setZero();
@@ -647,23 +853,7 @@ class Engine {
           } else {
             floor_spring_[k].setZero();
           }
-          beta_[k] = 0.0;
-          if (!dry()) {
-            const FluidSample fs = fluid_.sample(static_cast<std::size_t>(k), g_.x[k]);
-            F -= volume_[k] * fs.grad_p;  // pressure gradient: buoyancy in a fluid at rest
-            const Vec3 rel = fs.u - g_.v[k];
-            const double speed = rel.norm();
-            const Vec3 dir = speed > 0.0 ? Vec3(rel / speed) : Vec3(Vec3::UnitZ());
-            const double aperp = g_.shape[k].projected_area(os_[k].u, dir);
-            const double area = s_.drag_area == DragArea::Projected ? aperp : drag_[k].ref_area;
-            beta_[k] = fs.eps < 1.0 ? di_felice_beta(s_.fluid_density, s_.viscosity, speed, aperp,
-                                                     area, drag_[k], fs.eps)
-                                    : drag_beta(s_.fluid_density, s_.viscosity, speed, aperp, area,
-                                                drag_[k]);
-            u_fluid_[k] = fs.u;
-            T += gamma_[k] * fs.half_curl;
-            fluid_.deposit(static_cast<std::size_t>(k), beta_[k] * rel, beta_[k]);
-          }
+          add_fluid_forces(k, F, T);
           f_ext_[k] = F;
           t_ext_[k] = T;
         }
@@ -683,7 +873,8 @@ class Engine {
       check_finite(bad);
       time_ += s_.dt;
       ++steps_;
-      if (moved || bad) {  // the forces, after the rebuild, in a region of their own
+      if ((moved & 2) != 0) macro_abort_ = true;
+      if ((moved & 1) != 0 || bad) {  // the forces, after the rebuild, in a region of their own
         double t1 = clock();
         prepare_pairs(true);
         lap(Phase::Neighbour, t1);
@@ -760,6 +951,7 @@ class Engine {
   /// With sleeping on, also the grain's sleep and wake decisions (SleepSettings): per grain,
   /// from its own state only, so the same for any thread count.
   [[gnu::always_inline]] void kick_store_grain(std::int64_t k, double h) {
+    if (free_[k]) return;  // on a long step (synchronize moves it)
     if (g_.fixed[k]) {
       g_.force[k].setZero();
       g_.torque[k].setZero();
@@ -914,23 +1106,27 @@ class Engine {
 #pragma omp parallel for schedule(static) reduction(| : bad, moved) if (parallel_)
     for (std::int64_t k = 0; k < n; ++k) drift_one(k, hk, hd, cached_vf, have_ref, bad, moved);
     check_finite(bad);
-    return moved != 0;
+    if ((moved & 2) != 0) macro_abort_ = true;
+    return (moved & 1) != 0;
   }
   /// kick_drift's work for grain k; sets bad / moved (never clears them).
   [[gnu::always_inline]] void drift_one(std::int64_t k, double hk, double hd, bool cached_vf,
                                         bool have_ref, int& bad, int& moved) {
-    // A grain asleep does not move: its shape (os_) and its motion since the build stand.
-    if (sleeping_ && asleep_[k]) return;
+    // A grain asleep or on a long step does not move here: its shape (os_) and its motion
+    // since the build stand.
+    if ((sleeping_ && asleep_[k]) || free_[k]) return;
     if (!g_.fixed[k]) {
       kick_grain<false>(k, hk, cached_vf);  // drift_grain sets w
       if (!drift_grain(k, hd)) bad = 1;
+      // Faster than the long step's speed bound: the long step ends after this step.
+      if (macro_left_ > 0 && surface_speed(k) > macro_ub_) moved |= 2;
     }
     const Vec3 u = long_axis(g_.q[k]);
     set_shape(k, u);
     if (have_ref) {
       const GrainMotion gm = motion_of(k, u, s_.skin);
       motion_[k] = gm.body;
-      if (gm.stale) moved = 1;
+      if (gm.stale) moved |= 1;
     }
   }
 
@@ -965,6 +1161,7 @@ class Engine {
               t_ext_.size() == n && u_fluid_.size() == n && beta_.size() == n &&
               floor_active_.size() == n && sized(floor_fn_, n) && sized(floor_ft_, n) &&
               asleep_.size() == n && rest_steps_.size() == n && still_.size() == n &&
+              free_.size() == n && macro_left_ >= 0 && macro_done_ >= 0 &&
               sized(pair_force_, np) && sized(pair_torque_a_, np) && sized(pair_torque_b_, np) &&
               pairs_.j.size() == np && pairs_.lambda.size() == np && pairs_.spring.size() == np &&
               pairs_.gap.size() == np && sized(pair_active_, np) && sized(pair_fn_, np) &&
@@ -1086,6 +1283,14 @@ class Engine {
                 "perram_wertheim_x2 implements these settings only");
   bool parallel_ = true;
   bool sleeping_ = false;  ///< s_.sleep.enabled
+  bool multirate_ = false;  ///< s_.multirate.enabled
+  // the long step in progress (MultirateSettings; archived)
+  std::vector<std::uint8_t> free_;  ///< grain k is on it
+  std::int64_t macro_left_ = 0;     ///< its steps still to go (0: none in progress)
+  std::int64_t macro_done_ = 0;     ///< its steps done
+  double macro_ub_ = 0.0;           ///< its speed bound [m/s]
+  std::int64_t macro_free_ = 0;     ///< grains on the last long step
+  bool macro_abort_ = false;        ///< a grain exceeded the bound: end it after this step
   MinimumImage image_;  ///< s_.box with cached reciprocal periods (the hot loops' minimum image)
   [[no_unique_address]] Timers timers_;
   Grains g_;

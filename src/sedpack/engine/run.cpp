@@ -337,10 +337,12 @@ class Driver {
       }
       const std::int64_t s = e_.steps();
       if (s % n_series == 0) {
+        e_.synchronize();  // grains on a long step to the current time (a no-op without)
         const StepDiagnostics d = e_.diagnostics(crit);
         emit_series(series, d);
         settled_now_ = d.settled;
         asleep_now_ = d.asleep;
+        long_now_ = d.long_steps;
         const auto now = Clock::now();
         stage_now_ = ds_.stages.classify(d, n_mobile_);
         ds_.stages.add(stage_now_, e_.time() - row_time, seconds(now - row_wall), s - row_steps);
@@ -370,7 +372,10 @@ class Driver {
           last_progress = now;
         }
       }
-      if (n_frame && s % n_frame == 0) frames.write(e_.grains(), e_.time());
+      if (n_frame && s % n_frame == 0) {
+        e_.synchronize();
+        frames.write(e_.grains(), e_.time());
+      }
     }
     if (tty_ && !opt_.quiet && printed_progress_) std::fprintf(stderr, "\n");
     const double wall = ds_.wall_before + seconds(Clock::now() - t0);
@@ -392,6 +397,9 @@ class Driver {
           e_.time(), e_.steps(), dir.string()));
       return r;
     }
+    // The checkpoint above keeps a long step in progress (a resumed run continues it as this
+    // run would have); the outputs need every grain at the current time.
+    e_.synchronize();
     write_outputs(r, frames);
     return r;
   }
@@ -418,6 +426,18 @@ class Driver {
     series.row(row);
   }
 
+  /// ", asleep N %" and ", on long steps N %" when those methods are on.
+  [[nodiscard]] std::string share_text() const {
+    const auto share = [this](std::int64_t k) {
+      return 100.0 * static_cast<double>(k) /
+             static_cast<double>(std::max<std::int64_t>(1, n_mobile_));
+    };
+    std::string t;
+    if (cfg_.run.sleep) t += fmt::format(", asleep {:.0f} %", share(asleep_now_));
+    if (cfg_.run.multirate) t += fmt::format(", on long steps {:.0f} %", share(long_now_));
+    return t;
+  }
+
   void progress(double wall, std::int64_t steps, double simulated) {
     const double rate =
         wall > 0 ? static_cast<double>(n_mobile_) * static_cast<double>(steps) / wall : 0.0;
@@ -433,10 +453,7 @@ class Driver {
         "{:.0f} s",
         e_.time(), cfg_.run.max_time, kStageNames[static_cast<int>(stage_now_)], settled_now_,
         n_mobile_,
-        cfg_.run.sleep ? fmt::format(", asleep {:.0f} %", 100.0 * static_cast<double>(asleep_now_) /
-                                                              static_cast<double>(
-                                                                  std::max<std::int64_t>(1, n_mobile_)))
-                       : std::string(),
+        share_text(), 
         rate, eta);
     if (tty_) {
       std::fprintf(stderr, "\r%s   ", line.c_str());
@@ -511,6 +528,7 @@ class Driver {
   std::int64_t n_mobile_ = 0;
   std::int64_t settled_now_ = 0;
   std::int64_t asleep_now_ = 0;
+  std::int64_t long_now_ = 0;
   Stage stage_now_ = Stage::Fall;
   std::int64_t ckpt_step_ = -1;  ///< step of the checkpoint now on disk for this run, -1: none
   double ckpt_time_ = 0.0;

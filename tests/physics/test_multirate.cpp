@@ -1,0 +1,169 @@
+// Long steps for free grains (docs/PHYSICS.md, "Long steps for free grains"; MultirateSettings
+// in engine/engine.hpp). Checked against the exact path (a falling grain reaches the same
+// terminal velocity and place), against brute force (no grain on a long step ever ends it
+// overlapping another grain or the floor: every pair checked with PW at the end of every long
+// step), and for determinism: 1 and 2 threads give the same bits, and a run resumed from a state
+// saved in the middle of a long step continues bit for bit.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+#include "engine_fixture.hpp"
+#include "sedpack/setup/initial_state.hpp"
+
+using namespace sedpack;
+using namespace sedpack::test;
+
+namespace {
+
+/// The demo's grains (alpha = 0.6, mu = 1000) in a fluid, filled at random into a short column
+/// on a floor: they fall, collide and land while the test watches.
+Config fill_config(double eta) {
+  Config c;
+  c.domain.width = 0.03;
+  c.domain.height = 0.06;
+  c.domain.base = BaseKind::Floor;
+  c.particles.count = 300;
+  c.particles.aspect_ratio = 0.6;
+  c.contact.friction = 1000.0;
+  c.fluid.density = 1000.0;
+  c.fluid.viscosity = eta;
+  c.run.seed = 3;
+  return c;
+}
+
+EngineSettings long_step_settings(const Config& c, const Grains& g, std::int64_t substeps) {
+  EngineSettings st = make_engine_settings(c, auto_dt(g, c));
+  st.multirate.enabled = true;
+  st.multirate.substeps = substeps;
+  return st;
+}
+
+QuiescentEngine make(const Config& c, const Grains& g, const EngineSettings& st) {
+  return QuiescentEngine(g, st, make_contact_law(c), QuiescentFluid(c.fluid.density, st.gravity));
+}
+
+std::string state_bytes(const Grains& g) {
+  std::string out;
+  const auto put = [&out](const void* p, std::size_t n) {
+    out.append(static_cast<const char*>(p), n);
+  };
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    put(g.x[k].data(), sizeof(Vec3));
+    put(g.q[k].coeffs().data(), 4 * sizeof(double));
+    put(g.v[k].data(), sizeof(Vec3));
+    put(g.angmom[k].data(), sizeof(Vec3));
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(LongSteps, AFallingGrainReachesTheTerminalVelocityAndPlaceOfTheExactPath) {
+  // One tilted alpha = 0.6 grain falling from rest for 0.1 s at eta = 0.1 Pa s (relaxation
+  // time m / beta ~ 24 ms, so the long steps cover the acceleration too).
+  Config c = fill_config(0.1);
+  const Spheroid s = paper_grain(0.6);
+  Grains g;
+  g.add(0, s, 2700.0, Vec3(0.01, 0.01, 0.02), Quat(Eigen::AngleAxisd(0.7, Vec3::UnitX())), false);
+  g.w[0] = Vec3(3.0, -1.0, 2.0);
+  g.sync_angmom_from_w();
+  EngineSettings exact = make_engine_settings(c, auto_dt(g, c));
+  QuiescentEngine a = make(c, g, exact);
+  QuiescentEngine b = make(c, g, long_step_settings(c, g, 100));
+  a.refresh_forces();
+  b.refresh_forces();
+  const int steps = static_cast<int>(0.1 / exact.dt);
+  std::int64_t on_long = 0;
+  for (int k = 0; k < steps; ++k) {
+    a.step();
+    b.step();
+    on_long += b.on_long_step()[0];
+  }
+  b.synchronize();
+  EXPECT_GT(on_long, steps / 2) << "the grain was hardly ever on a long step";
+  const Vec3 dv = b.grains().v[0] - a.grains().v[0];
+  const double fall = 0.02 - a.grains().x[0].z();
+  EXPECT_GT(fall, 1e-3);
+  EXPECT_LT(dv.norm(), 1e-3 * a.grains().v[0].norm());
+  EXPECT_LT((b.grains().x[0] - a.grains().x[0]).norm(), 1e-3 * fall);
+  // the orientation: same axis to 1e-3 rad (the rotation decays under the rotational drag)
+  EXPECT_GT(long_axis(a.grains().q[0]).dot(long_axis(b.grains().q[0])), 1.0 - 5e-7);
+}
+
+TEST(LongSteps, NoGrainOnALongStepEndsItTouchingAnything) {
+  const Config c = fill_config(0.1);
+  const Grains g0 = make_initial_state(c);
+  QuiescentEngine e = make(c, g0, long_step_settings(c, g0, 50));
+  e.refresh_forces();
+  std::int64_t checked = 0, long_grain_steps = 0;
+  int contacts_seen = 0;
+  for (int k = 0; k < 30000; ++k) {
+    const std::vector<std::uint8_t> was_free = e.on_long_step();
+    e.step();
+    long_grain_steps += std::count(e.on_long_step().begin(), e.on_long_step().end(), 1);
+    // At the end of a long step (on_long_step all 0 again) every grain that was on it is at
+    // its real place: it must not overlap anything (brute force over every other grain).
+    const bool ended = std::count(e.on_long_step().begin(), e.on_long_step().end(), 1) == 0;
+    if (!ended) continue;
+    const Grains& gs = e.grains();
+    for (std::size_t a = 0; a < gs.size(); ++a) {
+      if (!was_free[a]) continue;
+      const OrientedSpheroid A(gs.shape[a], gs.x[a], long_axis(gs.q[a]));
+      ASSERT_FALSE(floor_contact(A, 0.0).touching) << "grain " << a << " at step " << k;
+      for (std::size_t b = 0; b < gs.size(); ++b) {
+        if (b == a) continue;
+        const Vec3 d = PeriodicXY{c.domain.width, c.domain.width}.minimum_image(gs.x[b] - gs.x[a]);
+        const double rr = gs.shape[a].bounding_radius() + gs.shape[b].bounding_radius();
+        if (d.squaredNorm() >= rr * rr) continue;
+        const OrientedSpheroid B(gs.shape[b], gs.x[a] + d, long_axis(gs.q[b]));
+        ASSERT_FALSE(perram_wertheim(A, B).touching) << a << " and " << b << " at step " << k;
+        ++checked;
+      }
+    }
+    if ((k + 1) % 1000 == 0) contacts_seen += static_cast<int>(e.contact_network().size());
+  }
+  EXPECT_GT(long_grain_steps, 300 * 30000 / 4) << "too few grain-steps on long steps";
+  EXPECT_GT(checked, 1000) << "too few close pairs checked";
+  EXPECT_GT(contacts_seen, 50) << "the grains did not collide or land";
+}
+
+TEST(LongSteps, BitwiseTheSameForOneAndTwoThreadsAndAcrossASaveInAStep) {
+  const Config c = fill_config(0.1);
+  const Grains g0 = make_initial_state(c);
+  EngineSettings st = long_step_settings(c, g0, 50);
+  st.sleep.enabled = true;  // both methods at once
+  st.sleep.steps = 200;
+  const auto run = [&](int threads, int steps) {
+    const int before = omp_get_max_threads();
+    omp_set_num_threads(threads);
+    QuiescentEngine e = make(c, g0, st);
+    e.refresh_forces();
+    for (int k = 0; k < steps; ++k) e.step();
+    e.synchronize();
+    omp_set_num_threads(before);
+    return state_bytes(e.grains());
+  };
+  EXPECT_TRUE(run(1, 12000) == run(2, 12000));
+  // Saved 25 steps into a long step, loaded into a fresh engine, both run on.
+  QuiescentEngine a = make(c, g0, st);
+  a.refresh_forces();
+  for (int k = 0; k < 5025; ++k) a.step();
+  ASSERT_GT(std::count(a.on_long_step().begin(), a.on_long_step().end(), 1), 0);
+  std::stringstream buf;
+  ArchiveWriter w(buf);
+  a.archive(w);
+  QuiescentEngine b = make(c, g0, st);
+  ArchiveReader r(buf);
+  b.archive(r);
+  for (int k = 0; k < 3000; ++k) {
+    a.step();
+    b.step();
+  }
+  a.synchronize();
+  b.synchronize();
+  EXPECT_TRUE(state_bytes(a.grains()) == state_bytes(b.grains()));
+}
