@@ -116,9 +116,8 @@ int main(int argc, char** argv) {
         cfg.run.sleep ? "on" : "off",
         cfg.run.multirate ? fmt::format("{} steps", cfg.run.multirate_steps).c_str() : "off",
         settled ? "settled" : "stopped", e.time());
-    std::printf("%-14s %9s %9s %12s %9s %9s %9s %9s %9s %8s %8s\n", "stage", "sim [s]",
-                "wall [s]", "grain-st/s", "neighb", "pairs", "gather", "integr", "other",
-                "asleep", "long");
+    std::printf("%-14s %9s %9s %12s %9s %9s %9s %9s %9s %8s %8s\n", "stage", "sim [s]", "wall [s]",
+                "grain-st/s", "neighb", "pairs", "gather", "integr", "other", "asleep", "long");
     double total_wall = 0.0;
     for (int i = 0; i < kStages; ++i) {
       total_wall += st.wall[i];
@@ -127,15 +126,14 @@ int main(int argc, char** argv) {
       const double rate = st.wall[i] > 0 ? static_cast<double>(st.steps[i]) *
                                                static_cast<double>(n_mobile) / st.wall[i]
                                          : 0.0;
-      std::printf("%-14s %9.4g %9.4g %12.3g %9.3g %9.3g %9.3g %9.3g %9.3g %7.0f%% %7.0f%%\n",
-                  std::string(kStageNames[i]).c_str(), st.sim[i], st.wall[i], rate,
-                  phase[i][static_cast<int>(Phase::Neighbour)],
-                  phase[i][static_cast<int>(Phase::PairLoop)],
-                  phase[i][static_cast<int>(Phase::Gather)],
-                  phase[i][static_cast<int>(Phase::Integrate)] +
-                      phase[i][static_cast<int>(Phase::Shapes)],
-                  st.wall[i] - timed, 100.0 * asleep_end[i],
-                  rows[i] > 0 ? 100.0 * long_sum[i] / static_cast<double>(rows[i]) : 0.0);
+      std::printf(
+          "%-14s %9.4g %9.4g %12.3g %9.3g %9.3g %9.3g %9.3g %9.3g %7.0f%% %7.0f%%\n",
+          std::string(kStageNames[i]).c_str(), st.sim[i], st.wall[i], rate,
+          phase[i][static_cast<int>(Phase::Neighbour)], phase[i][static_cast<int>(Phase::PairLoop)],
+          phase[i][static_cast<int>(Phase::Gather)],
+          phase[i][static_cast<int>(Phase::Integrate)] + phase[i][static_cast<int>(Phase::Shapes)],
+          st.wall[i] - timed, 100.0 * asleep_end[i],
+          rows[i] > 0 ? 100.0 * long_sum[i] / static_cast<double>(rows[i]) : 0.0);
     }
     std::printf("total wall %.4g s\n", total_wall);
   } catch (const std::exception& ex) {

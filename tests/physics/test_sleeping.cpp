@@ -7,7 +7,6 @@
 #include <omp.h>
 
 #include <cmath>
-#include <cstring>
 #include <sstream>
 
 #include "engine_fixture.hpp"
@@ -75,9 +74,8 @@ TEST(Sleeping, GrainAtRestOnTheFloorFallsAsleepFrozenAndStatic) {
   const Vec3 x = e.grains().x[0];
   const Quat q = e.grains().q[0];
   for (int k = 0; k < 2000; ++k) e.step();
-  EXPECT_EQ(std::memcmp(x.data(), e.grains().x[0].data(), sizeof(Vec3)), 0);
-  EXPECT_EQ(std::memcmp(q.coeffs().data(), e.grains().q[0].coeffs().data(), 4 * sizeof(double)),
-            0);
+  EXPECT_TRUE(x == e.grains().x[0]);  // exactly: it was not moved at all
+  EXPECT_TRUE(q.coeffs() == e.grains().q[0].coeffs());
   EXPECT_EQ(e.grains().v[0], Vec3::Zero());
   const StepDiagnostics d = e.diagnostics(SettleCriterion{});
   EXPECT_EQ(d.asleep, 1);
@@ -133,8 +131,8 @@ Grains two_layers() {
   };
   for (int i = 0; i < 18; ++i) {
     for (int j = 0; j < 18; ++j) {
-      g.add(id++, sph, 2700.0, Vec3((i + 0.5) * pitch, (j + 0.5) * pitch, sph.a),
-            Quat::Identity(), false);
+      g.add(id++, sph, 2700.0, Vec3((i + 0.5) * pitch, (j + 0.5) * pitch, sph.a), Quat::Identity(),
+            false);
     }
   }
   for (int i = 0; i < 9; ++i) {
@@ -142,7 +140,8 @@ Grains two_layers() {
       const Vec3 axis(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5);
       const Quat q(Eigen::AngleAxisd(kPi * uniform(), axis.normalized()));
       g.add(id++, ell, 2700.0,
-            Vec3((2 * i + 0.5) * pitch, (2 * j + 0.5) * pitch, 2.0 * sph.a + ell.b + 2e-4), q, false);
+            Vec3((2 * i + 0.5) * pitch, (2 * j + 0.5) * pitch, 2.0 * sph.a + ell.b + 2e-4), q,
+            false);
     }
   }
   return g;

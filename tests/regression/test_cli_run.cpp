@@ -68,10 +68,9 @@ TEST(CliRun, WritesEveryOutputWithTheSpecHeadersAndSummaryKeys) {
   EXPECT_EQ(first_line(out / "particles.csv"), "id,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,a,b,fixed");
   EXPECT_EQ(first_line(out / "contacts.csv"), "i,j,xc,yc,zc,nx,ny,nz,overlap,fn,ft");
   EXPECT_EQ(first_line(out / "profile.csv"), "z_lo,z_hi,phi,n_centres,contact_number,chi");
-  EXPECT_EQ(
-      first_line(out / "series.csv"),
-      "t,kinetic_energy,max_speed,contacts,settled_grains,max_overlap_ratio,pair_list_builds,"
-      "asleep_grains");
+  EXPECT_EQ(first_line(out / "series.csv"),
+            "t,kinetic_energy,max_speed,contacts,settled_grains,max_overlap_ratio,pair_list_builds,"
+            "asleep_grains");
   // Every grain, base layer included, one row each.
   const long n_total = j["n_grains_total"].get<long>();
   EXPECT_GT(n_total, 30);

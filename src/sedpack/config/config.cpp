@@ -689,8 +689,9 @@ void cross_check(const Config& c, const Site& site) {
     }
   }
   if (c.run.multirate && c.fluid.model != FluidModel::Quiescent) {
-    fail(site, "run.multirate = true needs fluid.model = \"quiescent\" (a grain on a long step "
-               "does not exchange momentum with the coupled fluid every step)");
+    fail(site,
+         "run.multirate = true needs fluid.model = \"quiescent\" (a grain on a long step "
+         "does not exchange momentum with the coupled fluid every step)");
   }
   plausibility_check(c, shape, site);
 }

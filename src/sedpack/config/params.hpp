@@ -77,11 +77,11 @@ struct RunParams {
   double checkpoint_interval =
       60.0;  ///< [s of wall time] between checkpoints `run.checkpoint_interval`
   // Sleeping (docs/PHYSICS.md, "Sleeping"): grains at rest stop being integrated.
-  bool sleep = false;                 ///< `run.sleep`
-  double sleep_speed = 1e-6;          ///< [m/s] |v| (and |w| r_v) below this `run.sleep_speed`
-  double sleep_force_ratio = 5e-3;    ///< |net F| / weight (torque alike) `run.sleep_force_ratio`
-  double sleep_wake_ratio = 1e-2;     ///< |net F| / weight that wakes `run.sleep_wake_ratio`
-  double sleep_time = 0.01;           ///< [s] at rest this long to sleep `run.sleep_time`
+  bool sleep = false;               ///< `run.sleep`
+  double sleep_speed = 1e-6;        ///< [m/s] |v| (and |w| r_v) below this `run.sleep_speed`
+  double sleep_force_ratio = 5e-3;  ///< |net F| / weight (torque alike) `run.sleep_force_ratio`
+  double sleep_wake_ratio = 1e-2;   ///< |net F| / weight that wakes `run.sleep_wake_ratio`
+  double sleep_time = 0.01;         ///< [s] at rest this long to sleep `run.sleep_time`
   // Long steps for free grains (docs/PHYSICS.md, "Long steps for free grains").
   bool multirate = false;             ///< `run.multirate`
   std::int64_t multirate_steps = 50;  ///< [steps] the long step `run.multirate_steps`

@@ -287,8 +287,8 @@ class Engine {
     update_pair_constants();
     refresh_motion();
     // Slots saved before any force evaluation (or not matching the list) are rewritten.
-    slots_dirty_ = dirty != 0 || pair_force_.size() != pairs_.size() ||
-                   pair_active_.size() != pairs_.size();
+    slots_dirty_ =
+        dirty != 0 || pair_force_.size() != pairs_.size() || pair_active_.size() != pairs_.size();
     pair_force_.resize(pairs_.size());
     pair_torque_a_.resize(pairs_.size());
     pair_torque_b_.resize(pairs_.size());
@@ -423,10 +423,10 @@ class Engine {
     const Vec3 dir = speed > 0.0 ? Vec3(rel / speed) : Vec3(Vec3::UnitZ());
     const double aperp = g_.shape[k].projected_area(os_[k].u, dir);
     const double area = s_.drag_area == DragArea::Projected ? aperp : drag_[k].ref_area;
-    beta_[k] = fs.eps < 1.0 ? di_felice_beta(s_.fluid_density, s_.viscosity, speed, aperp, area,
-                                             drag_[k], fs.eps)
-                            : drag_beta(s_.fluid_density, s_.viscosity, speed, aperp, area,
-                                        drag_[k]);
+    beta_[k] =
+        fs.eps < 1.0
+            ? di_felice_beta(s_.fluid_density, s_.viscosity, speed, aperp, area, drag_[k], fs.eps)
+            : drag_beta(s_.fluid_density, s_.viscosity, speed, aperp, area, drag_[k]);
     u_fluid_[k] = fs.u;
     T += gamma_[k] * fs.half_curl;
     fluid_.deposit(static_cast<std::size_t>(k), beta_[k] * rel, beta_[k]);
@@ -557,7 +557,9 @@ class Engine {
   }
 
  private:
-  [[nodiscard]] bool dry() const { return s_.fluid_density <= 0.0; }
+  [[nodiscard]] bool dry() const {
+    return s_.fluid_density <= 0.0;
+  }
 
   /// Phase-timer clock: omp_get_wtime() with timers, nothing without.
   [[nodiscard]] static double clock() {
@@ -1161,12 +1163,11 @@ class Engine {
               t_ext_.size() == n && u_fluid_.size() == n && beta_.size() == n &&
               floor_active_.size() == n && sized(floor_fn_, n) && sized(floor_ft_, n) &&
               asleep_.size() == n && rest_steps_.size() == n && still_.size() == n &&
-              free_.size() == n && macro_left_ >= 0 && macro_done_ >= 0 &&
-              sized(pair_force_, np) && sized(pair_torque_a_, np) && sized(pair_torque_b_, np) &&
-              pairs_.j.size() == np && pairs_.lambda.size() == np && pairs_.spring.size() == np &&
-              pairs_.gap.size() == np && sized(pair_active_, np) && sized(pair_fn_, np) &&
-              sized(pair_ft_, np) && sized(pair_overlap_, np) &&
-              (pairs_.x_ref.empty() || pairs_.x_ref.size() == n) &&
+              free_.size() == n && macro_left_ >= 0 && macro_done_ >= 0 && sized(pair_force_, np) &&
+              sized(pair_torque_a_, np) && sized(pair_torque_b_, np) && pairs_.j.size() == np &&
+              pairs_.lambda.size() == np && pairs_.spring.size() == np && pairs_.gap.size() == np &&
+              sized(pair_active_, np) && sized(pair_fn_, np) && sized(pair_ft_, np) &&
+              sized(pair_overlap_, np) && (pairs_.x_ref.empty() || pairs_.x_ref.size() == n) &&
               (pairs_.u_ref.empty() || pairs_.u_ref.size() == n) && n == inv_mass_.size();
     for (std::size_t p = 0; ok && p < np; ++p) {
       ok = pairs_.i[p] >= 0 && pairs_.i[p] < pairs_.j[p] &&
@@ -1282,7 +1283,7 @@ class Engine {
                     kPairLoopPW.step_tolerance == PWSettings{}.step_tolerance,
                 "perram_wertheim_x2 implements these settings only");
   bool parallel_ = true;
-  bool sleeping_ = false;  ///< s_.sleep.enabled
+  bool sleeping_ = false;   ///< s_.sleep.enabled
   bool multirate_ = false;  ///< s_.multirate.enabled
   // the long step in progress (MultirateSettings; archived)
   std::vector<std::uint8_t> free_;  ///< grain k is on it

@@ -25,8 +25,8 @@ EngineSettings make_engine_settings(const Config& cfg, double dt) {
   s.sleep.force_ratio = cfg.run.sleep_force_ratio;
   s.sleep.wake_ratio = cfg.run.sleep_wake_ratio;
   // At most 2^31 - 1 steps (the engine counts them in 32 bits; ~1e3 s at a 1 us step).
-  s.sleep.steps = std::clamp<std::int64_t>(std::llround(std::min(cfg.run.sleep_time / dt, 2e9)), 1,
-                                           INT32_MAX);
+  s.sleep.steps =
+      std::clamp<std::int64_t>(std::llround(std::min(cfg.run.sleep_time / dt, 2e9)), 1, INT32_MAX);
   s.multirate.enabled = cfg.run.multirate;
   s.multirate.substeps = cfg.run.multirate_steps;
   return s;

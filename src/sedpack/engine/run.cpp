@@ -452,9 +452,7 @@ class Driver {
         "t = {:.4f} s of max {:.4g} s | {} | settled {}/{}{} | {:.3g} grain-steps/s | ETA <= "
         "{:.0f} s",
         e_.time(), cfg_.run.max_time, kStageNames[static_cast<int>(stage_now_)], settled_now_,
-        n_mobile_,
-        share_text(), 
-        rate, eta);
+        n_mobile_, share_text(), rate, eta);
     if (tty_) {
       std::fprintf(stderr, "\r%s   ", line.c_str());
     } else {

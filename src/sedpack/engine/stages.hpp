@@ -24,13 +24,13 @@ namespace sedpack {
 
 enum class Stage : int { Fall = 0, Arrival, Consolidation, SettleWait, Count };
 
-inline constexpr std::array<std::string_view, 4> kStageNames = {"fall", "arrival",
-                                                                "consolidation", "settle_wait"};
+inline constexpr std::array<std::string_view, 4> kStageNames = {"fall", "arrival", "consolidation",
+                                                                "settle_wait"};
 
 /// Time per stage; trivially copyable (archived raw in the checkpoint's driver state).
 struct StageTimes {
-  double sim[4] = {};      ///< [s] simulated time
-  double wall[4] = {};     ///< [s] wall time
+  double sim[4] = {};   ///< [s] simulated time
+  double wall[4] = {};  ///< [s] wall time
   std::int64_t steps[4] = {};
   std::int32_t reached = 0;  ///< the furthest of fall, arrival, consolidation reached so far
 
