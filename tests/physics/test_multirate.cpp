@@ -131,6 +131,40 @@ TEST(LongSteps, NoGrainOnALongStepEndsItTouchingAnything) {
   EXPECT_GT(contacts_seen, 50) << "the grains did not collide or land";
 }
 
+TEST(LongSteps, AGrainFallingOntoAStillLayerLandsOnIt) {
+  // A layer of 6 x 6 spheres at rest on the floor (nothing else moves, so nothing else
+  // rebuilds the pair list) and one sphere falling onto its middle from 3 mm above: on long steps
+  // for almost all of its fall, it must still make the list stale, be listed with the layer and
+  // land on it, not pass into it.
+  Config c = fill_config(1.0);
+  const Spheroid s = paper_grain(1.0);
+  const double pitch = 2.0 * s.a + 2e-4;
+  c.domain.width = 6.0 * pitch;
+  Grains g;
+  for (int i = 0; i < 6; ++i) {
+    for (int j = 0; j < 6; ++j) {
+      g.add(6 * i + j, s, 2700.0, Vec3((i + 0.5) * pitch, (j + 0.5) * pitch, s.a),
+            Quat::Identity(), false);
+    }
+  }
+  const std::int64_t top = 36;
+  g.add(top, s, 2700.0, Vec3(3.5 * pitch, 3.5 * pitch, 3.0 * s.a + 3e-3), Quat::Identity(),
+        false);
+  QuiescentEngine e = make(c, g, long_step_settings(c, g, 50));
+  e.refresh_forces();
+  std::int64_t on_long = 0;
+  const int steps = static_cast<int>(0.5 / e.settings().dt);  // the fall takes ~0.2 s
+  for (int k = 0; k < steps; ++k) {
+    e.step();
+    on_long += e.on_long_step()[top];
+  }
+  e.synchronize();
+  EXPECT_GT(on_long, steps / 4);
+  // It rests on the sphere below it: centre 2a above that one's, to the static overlap.
+  EXPECT_NEAR(e.grains().x[top].z(), 3.0 * s.a, 0.01 * s.a);
+  EXPECT_LT(e.grains().v[top].norm(), 1e-4);
+}
+
 TEST(LongSteps, BitwiseTheSameForOneAndTwoThreadsAndAcrossASaveInAStep) {
   const Config c = fill_config(0.1);
   const Grains g0 = make_initial_state(c);

@@ -274,9 +274,11 @@ class Engine {
     ar(macro_done_);
     ar(macro_ub_);
     ar(macro_free_);
-    std::uint8_t abort = macro_abort_ ? 1 : 0;
+    std::uint8_t abort = macro_abort_ ? 1 : 0, sync_stale = sync_stale_ ? 1 : 0;
     ar(abort);
+    ar(sync_stale);
     macro_abort_ = abort != 0;
+    sync_stale_ = sync_stale != 0;
     if constexpr (requires { fluid_.archive(ar); }) fluid_.archive(ar);  // a model with state
     std::uint8_t valid = forces_valid_ ? 1 : 0;
     ar(valid);
@@ -320,14 +322,23 @@ class Engine {
     if (macro_done_ > 0) {
       const auto n = static_cast<std::int64_t>(g_.size());
       const double h = static_cast<double>(macro_done_) * s_.dt;
-      int bad = 0;
-#pragma omp parallel for schedule(static) reduction(| : bad) if (parallel_)
+      const bool have_ref = pairs_.x_ref.size() == g_.size() && pairs_.u_ref.size() == g_.size();
+      int bad = 0, stale = have_ref ? 0 : 1;
+#pragma omp parallel for schedule(static) reduction(| : bad, stale) if (parallel_)
       for (std::int64_t k = 0; k < n; ++k) {
         if (!free_[k]) continue;
         if (!advance_free_grain(k, h)) bad = 1;
         free_[k] = 0;
+        // Its motion since the build, as the drift would find it: the next long step's choice
+        // and the certificates need it, and it may have made the list stale.
+        if (have_ref) {
+          const GrainMotion gm = motion_of(k, long_axis(g_.q[k]), s_.skin);
+          motion_[k] = gm.body;
+          if (gm.stale) stale = 1;
+        }
       }
       check_finite(bad);
+      if (stale) sync_stale_ = true;
     }
     macro_left_ = 0;
     macro_done_ = 0;
@@ -376,7 +387,11 @@ class Engine {
     const double ub = 2.0 * (smax + s_.gravity.norm() * H);
     macro_ub_ = ub;
     const double reach = ub * H;
-    const bool have_ref = pairs_.x_ref.size() == g_.size() && pairs_.u_ref.size() == g_.size();
+    // A list made stale by the grains of the last long step is rebuilt in the next drift; no
+    // grain goes on a long step before that (the choice relies on a fresh list).
+    const bool have_ref = pairs_.x_ref.size() == g_.size() && pairs_.u_ref.size() == g_.size() &&
+                          !sync_stale_;
+    sync_stale_ = false;
     std::int64_t count = 0;
 #pragma omp parallel for schedule(static) reduction(+ : count) if (parallel_)
     for (std::int64_t k = 0; k < n; ++k) {
@@ -384,7 +399,7 @@ class Engine {
       count += free_[k];
     }
     macro_free_ = count;
-    macro_left_ = s_.multirate.substeps;
+    macro_left_ = have_ref ? s_.multirate.substeps : 1;
     macro_done_ = 0;
     macro_abort_ = false;
   }
@@ -1292,6 +1307,7 @@ class Engine {
   double macro_ub_ = 0.0;           ///< its speed bound [m/s]
   std::int64_t macro_free_ = 0;     ///< grains on the last long step
   bool macro_abort_ = false;        ///< a grain exceeded the bound: end it after this step
+  bool sync_stale_ = false;         ///< the last long step's grains made the list stale
   MinimumImage image_;  ///< s_.box with cached reciprocal periods (the hot loops' minimum image)
   [[no_unique_address]] Timers timers_;
   Grains g_;
