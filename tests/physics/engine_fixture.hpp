@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cmath>
+#include <string>
 
 #include "sedpack/config/params.hpp"
 #include "sedpack/engine/factory.hpp"
@@ -26,6 +27,27 @@ inline Spheroid paper_grain(double alpha) {
 
 inline double auto_dt(const Grains& g, const Config& c) {
   return auto_time_step(g, c.contact, c.run.steps_per_collision).dt;
+}
+
+/// The quiescent-fluid engine of config c over grains g with settings st.
+inline QuiescentEngine make_engine(const Config& c, const Grains& g, const EngineSettings& st) {
+  return QuiescentEngine(g, st, make_contact_law(c), QuiescentFluid(c.fluid.density, st.gravity));
+}
+
+/// The bytes of every grain's position, orientation, velocity and angular momentum: equal
+/// strings are the same state bit for bit.
+inline std::string state_bytes(const Grains& g) {
+  std::string out;
+  const auto put = [&out](const void* p, std::size_t n) {
+    out.append(static_cast<const char*>(p), n);
+  };
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    put(g.x[k].data(), sizeof(Vec3));
+    put(g.q[k].coeffs().data(), 4 * sizeof(double));
+    put(g.v[k].data(), sizeof(Vec3));
+    put(g.angmom[k].data(), sizeof(Vec3));
+  }
+  return out;
 }
 
 }  // namespace sedpack::test

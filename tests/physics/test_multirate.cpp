@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 #include <sstream>
+#include <string>
 
 #include "engine_fixture.hpp"
 #include "sedpack/setup/initial_state.hpp"
@@ -42,24 +43,6 @@ EngineSettings long_step_settings(const Config& c, const Grains& g, std::int64_t
   return st;
 }
 
-QuiescentEngine make(const Config& c, const Grains& g, const EngineSettings& st) {
-  return QuiescentEngine(g, st, make_contact_law(c), QuiescentFluid(c.fluid.density, st.gravity));
-}
-
-std::string state_bytes(const Grains& g) {
-  std::string out;
-  const auto put = [&out](const void* p, std::size_t n) {
-    out.append(static_cast<const char*>(p), n);
-  };
-  for (std::size_t k = 0; k < g.size(); ++k) {
-    put(g.x[k].data(), sizeof(Vec3));
-    put(g.q[k].coeffs().data(), 4 * sizeof(double));
-    put(g.v[k].data(), sizeof(Vec3));
-    put(g.angmom[k].data(), sizeof(Vec3));
-  }
-  return out;
-}
-
 }  // namespace
 
 TEST(LongSteps, AFallingGrainReachesTheTerminalVelocityAndPlaceOfTheExactPath) {
@@ -72,8 +55,8 @@ TEST(LongSteps, AFallingGrainReachesTheTerminalVelocityAndPlaceOfTheExactPath) {
   g.w[0] = Vec3(3.0, -1.0, 2.0);
   g.sync_angmom_from_w();
   EngineSettings exact = make_engine_settings(c, auto_dt(g, c));
-  QuiescentEngine a = make(c, g, exact);
-  QuiescentEngine b = make(c, g, long_step_settings(c, g, 100));
+  QuiescentEngine a = make_engine(c, g, exact);
+  QuiescentEngine b = make_engine(c, g, long_step_settings(c, g, 100));
   a.refresh_forces();
   b.refresh_forces();
   const int steps = static_cast<int>(0.1 / exact.dt);
@@ -97,7 +80,7 @@ TEST(LongSteps, AFallingGrainReachesTheTerminalVelocityAndPlaceOfTheExactPath) {
 TEST(LongSteps, NoGrainOnALongStepEndsItTouchingAnything) {
   const Config c = fill_config(0.1);
   const Grains g0 = make_initial_state(c);
-  QuiescentEngine e = make(c, g0, long_step_settings(c, g0, 50));
+  QuiescentEngine e = make_engine(c, g0, long_step_settings(c, g0, 50));
   e.refresh_forces();
   std::int64_t checked = 0, long_grain_steps = 0;
   int contacts_seen = 0;
@@ -143,14 +126,13 @@ TEST(LongSteps, AGrainFallingOntoAStillLayerLandsOnIt) {
   Grains g;
   for (int i = 0; i < 6; ++i) {
     for (int j = 0; j < 6; ++j) {
-      g.add(6 * i + j, s, 2700.0, Vec3((i + 0.5) * pitch, (j + 0.5) * pitch, s.a),
-            Quat::Identity(), false);
+      g.add(6 * i + j, s, 2700.0, Vec3((i + 0.5) * pitch, (j + 0.5) * pitch, s.a), Quat::Identity(),
+            false);
     }
   }
   const std::int64_t top = 36;
-  g.add(top, s, 2700.0, Vec3(3.5 * pitch, 3.5 * pitch, 3.0 * s.a + 3e-3), Quat::Identity(),
-        false);
-  QuiescentEngine e = make(c, g, long_step_settings(c, g, 50));
+  g.add(top, s, 2700.0, Vec3(3.5 * pitch, 3.5 * pitch, 3.0 * s.a + 3e-3), Quat::Identity(), false);
+  QuiescentEngine e = make_engine(c, g, long_step_settings(c, g, 50));
   e.refresh_forces();
   std::int64_t on_long = 0;
   const int steps = static_cast<int>(0.5 / e.settings().dt);  // the fall takes ~0.2 s
@@ -174,7 +156,7 @@ TEST(LongSteps, BitwiseTheSameForOneAndTwoThreadsAndAcrossASaveInAStep) {
   const auto run = [&](int threads, int steps) {
     const int before = omp_get_max_threads();
     omp_set_num_threads(threads);
-    QuiescentEngine e = make(c, g0, st);
+    QuiescentEngine e = make_engine(c, g0, st);
     e.refresh_forces();
     for (int k = 0; k < steps; ++k) e.step();
     e.synchronize();
@@ -183,14 +165,14 @@ TEST(LongSteps, BitwiseTheSameForOneAndTwoThreadsAndAcrossASaveInAStep) {
   };
   EXPECT_TRUE(run(1, 12000) == run(2, 12000));
   // Saved 25 steps into a long step, loaded into a fresh engine, both run on.
-  QuiescentEngine a = make(c, g0, st);
+  QuiescentEngine a = make_engine(c, g0, st);
   a.refresh_forces();
   for (int k = 0; k < 5025; ++k) a.step();
   ASSERT_GT(std::count(a.on_long_step().begin(), a.on_long_step().end(), 1), 0);
   std::stringstream buf;
   ArchiveWriter w(buf);
   a.archive(w);
-  QuiescentEngine b = make(c, g0, st);
+  QuiescentEngine b = make_engine(c, g0, st);
   ArchiveReader r(buf);
   b.archive(r);
   for (int k = 0; k < 3000; ++k) {

@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <string>
 
 #include "engine_fixture.hpp"
 
@@ -31,10 +32,6 @@ EngineSettings sleep_settings(const Config& c, const Grains& g, std::int64_t sle
   st.sleep.enabled = true;
   st.sleep.steps = sleep_steps;
   return st;
-}
-
-QuiescentEngine make(const Config& c, const Grains& g, const EngineSettings& st) {
-  return QuiescentEngine(g, st, make_contact_law(c), QuiescentFluid(c.fluid.density, st.gravity));
 }
 
 double buoyant_weight(const Grains& g, std::size_t k, double rho_f) {
@@ -67,7 +64,7 @@ TEST(Sleeping, GrainAtRestOnTheFloorFallsAsleepFrozenAndStatic) {
   Grains g;
   g.add(0, s, c.particles.density, Vec3(0.1, 0.1, s.a + 1e-5), Quat::Identity(), false);
   const EngineSettings st = sleep_settings(c, g, 200);
-  QuiescentEngine e = make(c, g, st);
+  QuiescentEngine e = make_engine(c, g, st);
   e.refresh_forces();
   const int n = steps_until_all_asleep(e, 1, 200000);
   ASSERT_GT(n, 200) << "asleep before it had been at rest for sleep.steps";
@@ -95,7 +92,7 @@ TEST(Sleeping, ALandingGrainWakesTheSleeperAndTheStackCarriesBothWeights) {
   // ~1.5 cm/s: 1 mm takes ~0.07 s, ~2.5e4 steps).
   g.add(1, s, c.particles.density, Vec3(0.1, 0.1, 3.0 * s.a + 1e-3), Quat::Identity(), false);
   const EngineSettings st = sleep_settings(c, g, 500);
-  QuiescentEngine e = make(c, g, st);
+  QuiescentEngine e = make_engine(c, g, st);
   e.refresh_forces();
   bool lower_slept = false, lower_woke = false;
   for (int k = 0; k < 400000; ++k) {
@@ -153,20 +150,6 @@ Config two_layer_config() {
   return c;
 }
 
-std::string state_bytes(const Grains& g) {
-  std::string out;
-  const auto put = [&out](const void* p, std::size_t n) {
-    out.append(static_cast<const char*>(p), n);
-  };
-  for (std::size_t k = 0; k < g.size(); ++k) {
-    put(g.x[k].data(), sizeof(Vec3));
-    put(g.q[k].coeffs().data(), 4 * sizeof(double));
-    put(g.v[k].data(), sizeof(Vec3));
-    put(g.angmom[k].data(), sizeof(Vec3));
-  }
-  return out;
-}
-
 std::string run_two_layers(int threads, int steps, bool sleep = true) {
   const int before = omp_get_max_threads();
   omp_set_num_threads(threads);
@@ -174,7 +157,7 @@ std::string run_two_layers(int threads, int steps, bool sleep = true) {
   const Config c = two_layer_config();
   EngineSettings st = sleep_settings(c, g, 300);
   st.sleep.enabled = sleep;
-  QuiescentEngine e = make(c, g, st);
+  QuiescentEngine e = make_engine(c, g, st);
   e.refresh_forces();
   for (int k = 0; k < steps; ++k) e.step();
   omp_set_num_threads(before);
@@ -189,7 +172,7 @@ TEST(Sleeping, BitwiseTheSameForOneAndTwoThreads) {
   const Grains g = two_layers();
   const Config c = two_layer_config();
   {
-    QuiescentEngine e = make(c, g, sleep_settings(c, g, 300));
+    QuiescentEngine e = make_engine(c, g, sleep_settings(c, g, 300));
     e.refresh_forces();
     std::int64_t most_asleep = 0, wakes = 0;
     std::vector<std::uint8_t> before = e.asleep();
@@ -214,14 +197,14 @@ TEST(Sleeping, ContinuingFromAnArchivedStateIsBitForBitTheRun) {
   const Grains g = two_layers();
   const Config c = two_layer_config();
   const EngineSettings st = sleep_settings(c, g, 300);
-  QuiescentEngine a = make(c, g, st);
+  QuiescentEngine a = make_engine(c, g, st);
   a.refresh_forces();
   for (int k = 0; k < 5000; ++k) a.step();
   ASSERT_GT(a.diagnostics(SettleCriterion{}).asleep, 0);
   std::stringstream buf;
   ArchiveWriter w(buf);
   a.archive(w);
-  QuiescentEngine b = make(c, two_layers(), st);
+  QuiescentEngine b = make_engine(c, two_layers(), st);
   ArchiveReader r(buf);
   b.archive(r);
   for (int k = 0; k < 4000; ++k) {
@@ -251,7 +234,7 @@ TEST(Sleeping, FrozenContactForcesMatchAFreshEvaluation) {
     }
   }
   const EngineSettings st = sleep_settings(c, g, 300);
-  QuiescentEngine a = make(c, g, st);
+  QuiescentEngine a = make_engine(c, g, st);
   a.refresh_forces();
   ASSERT_GT(steps_until_all_asleep(a, static_cast<std::int64_t>(g.size()), 300000), 0);
   for (int k = 0; k < 1000; ++k) a.step();  // frozen for a while
@@ -260,7 +243,7 @@ TEST(Sleeping, FrozenContactForcesMatchAFreshEvaluation) {
   a.archive(w);
   EngineSettings off = st;
   off.sleep.enabled = false;
-  QuiescentEngine b = make(c, g, off);
+  QuiescentEngine b = make_engine(c, g, off);
   ArchiveReader r(buf);
   b.archive(r);
   b.refresh_forces();  // every pair solved and its law evaluated from the same state
