@@ -412,8 +412,11 @@ class Engine {
     if (g_.fixed[k] || asleep_[k] || floor_active_[k]) return false;
     const double b = pair_shapes_.radius[k];
     if (g_.x[k].z() - b - s_.floor_z <= reach) return false;
-    // GrainMotion::body grows at most at the surface speed, so by at most `reach`.
-    if (motion_[k] + reach >= 0.5 * s_.skin) return false;
+    // GrainMotion::body grows at most at the surface speed, so by at most `reach`. A pair the
+    // list left out was more than a skin apart at the build; the other grain has moved less
+    // than skin / 2 and moves at most `reach` more in H (or ends the long step), so this grain
+    // must stay below skin / 2 - reach.
+    if (motion_[k] + 2.0 * reach >= 0.5 * s_.skin) return false;
     for (std::int32_t e = pairs_.offset[k]; e < pairs_.offset[k + 1]; ++e) {
       const std::int32_t p = pairs_.incident[e];
       if (pair_active_[p]) return false;
