@@ -389,8 +389,8 @@ class Engine {
     const double reach = ub * H;
     // A list made stale by the grains of the last long step is rebuilt in the next drift; no
     // grain goes on a long step before that (the choice relies on a fresh list).
-    const bool have_ref = pairs_.x_ref.size() == g_.size() && pairs_.u_ref.size() == g_.size() &&
-                          !sync_stale_;
+    const bool have_ref =
+        pairs_.x_ref.size() == g_.size() && pairs_.u_ref.size() == g_.size() && !sync_stale_;
     sync_stale_ = false;
     std::int64_t count = 0;
 #pragma omp parallel for schedule(static) reduction(+ : count) if (parallel_)
