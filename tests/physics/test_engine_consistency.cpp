@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -18,13 +19,17 @@ using namespace sedpack::test;
 
 namespace {
 
+constexpr double kProlateAlphas[] = {0.3, 0.5, 0.8, 1.0};
+/// Prolate, spherical and oblate grains mixed.
+constexpr double kMixedAlphas[] = {0.3, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0};
+
 /// Random grains of mixed aspect ratio, overlapping (positions uniform in a box), some fixed.
-Grains random_cloud(std::size_t n, double lx, double h, std::uint64_t seed, double fixed_fraction) {
+Grains random_cloud(std::size_t n, double lx, double h, std::uint64_t seed, double fixed_fraction,
+                    std::span<const double> alphas = kProlateAlphas) {
   Rng rng(seed);
   Grains g;
-  const double alphas[] = {0.3, 0.5, 0.8, 1.0};
   for (std::size_t k = 0; k < n; ++k) {
-    const Spheroid s = paper_grain(alphas[k % 4]);
+    const Spheroid s = paper_grain(alphas[k % alphas.size()]);
     g.add(static_cast<std::int64_t>(k), s, 2700.0,
           Vec3(rng.uniform(0, lx), rng.uniform(0, lx), rng.uniform(0, h)), rng.rotation(),
           rng.uniform() < fixed_fraction);
@@ -52,6 +57,37 @@ TEST(NeighbourList, CellListEqualsBruteForceInBoxesOfOneTwoThreeAndManyCells) {
       ASSERT_EQ(fast.size(), ref.size()) << "lx = " << lx << " skin = " << skin;
       EXPECT_TRUE(fast == ref) << "lx = " << lx;
       EXPECT_FALSE(ref.empty());
+    }
+  }
+}
+
+TEST(NeighbourList, CellListEqualsBruteForceWithOblateGrains) {
+  // The oblate grains' slab test is part of the list's criterion: the cell list must apply it
+  // exactly as the all-pairs reference does, and the list must hold every touching pair.
+  for (const double lx : {0.02, 0.04}) {
+    const Grains g = random_cloud(400, lx, 0.05, 8, 0.2, kMixedAlphas);
+    const PairShapes r(g);
+    const PeriodicXY box{lx, lx};
+    for (const double skin : {0.0, 4e-4}) {
+      const auto fast = cell_list_pairs(g, box, r, skin);
+      const auto ref = brute_force_pairs(g, box, r, skin);
+      ASSERT_EQ(fast.size(), ref.size()) << "lx = " << lx << " skin = " << skin;
+      EXPECT_TRUE(fast == ref) << "lx = " << lx;
+      std::size_t touching = 0;
+      for (std::int32_t a = 0; a < static_cast<std::int32_t>(g.size()); ++a) {
+        for (std::int32_t b = a + 1; b < static_cast<std::int32_t>(g.size()); ++b) {
+          if (g.fixed[a] && g.fixed[b]) continue;
+          const Vec3 d = box.minimum_image(g.x[b] - g.x[a]);
+          const OrientedSpheroid A(g.shape[a], g.x[a], long_axis(g.q[a]));
+          const OrientedSpheroid B(g.shape[b], g.x[a] + d, long_axis(g.q[b]));
+          if (!perram_wertheim(A, B).touching) continue;
+          ++touching;
+          EXPECT_TRUE(std::binary_search(fast.begin(), fast.end(), std::make_pair(a, b)))
+              << "touching pair " << a << ", " << b << " (alpha " << g.shape[a].aspect_ratio()
+              << ", " << g.shape[b].aspect_ratio() << ") not listed";
+        }
+      }
+      EXPECT_GT(touching, 100u);
     }
   }
 }
@@ -106,24 +142,32 @@ TEST(NeighbourList, CapsuleListIsAShorterSubsetOfTheBoundingSphereList) {
   EXPECT_TRUE(ball_list == within_skin);
 }
 
-TEST(NeighbourList, NeverMissesAContactOfFastSpinningSlenderGrains) {
-  // Long grains (alpha = 0.3 to 0.5) placed with their capsules apart, at rest but spinning at
-  // ~300 rad/s: their tips sweep through the neighbours' bounding spheres, and the collisions set
-  // them moving. At every step each pair that touches by brute force (all pairs, cold PW) must be
-  // in the engine's list. (The test above isolates the rotation term of the staleness test.)
+namespace {
+
+/// 150 grains of aspect ratios alpha0 and alpha1 placed apart (their capsules apart, or for
+/// `by_contact` merely not touching: F > 1.1), at rest but spinning at ~300 rad/s: their tips or
+/// rims sweep through the neighbours' bounding volumes, and the collisions set them moving. At
+/// every step each pair that touches by brute force (all pairs, cold PW) must be in the engine's
+/// list and have a force.
+void expect_spinning_grains_never_miss_a_contact(double alpha0, double alpha1, bool by_contact) {
   Rng rng(21);
   Grains g;
   const double lx = 0.03;
   while (g.size() < 150) {
-    const Spheroid s = paper_grain(g.size() % 2 ? 0.3 : 0.5);
+    const Spheroid s = paper_grain(g.size() % 2 ? alpha0 : alpha1);
     const Vec3 x(rng.uniform(0, lx), rng.uniform(0, lx), rng.uniform(0.006, 0.024));
     const Quat q = rng.rotation();
     bool clear = true;
     for (std::size_t k = 0; k < g.size() && clear; ++k) {
       const Vec3 d = PeriodicXY{lx, lx}.minimum_image(x - g.x[k]);
-      clear = !capsules_overlap(Vec3::Zero(), long_axis(g.q[k]), g.shape[k].capsule_half_length(),
-                                g.shape[k].capsule_radius(), d, long_axis(q),
-                                s.capsule_half_length(), s.capsule_radius());
+      if (by_contact) {
+        const OrientedSpheroid A(g.shape[k], Vec3::Zero(), long_axis(g.q[k]));
+        clear = perram_wertheim(A, OrientedSpheroid(s, d, long_axis(q))).F > 1.1;
+      } else {
+        clear = !capsules_overlap(Vec3::Zero(), long_axis(g.q[k]),
+                                  g.shape[k].capsule_half_length(), g.shape[k].capsule_radius(), d,
+                                  long_axis(q), s.capsule_half_length(), s.capsule_radius());
+      }
     }
     if (!clear) continue;
     g.add(static_cast<std::int64_t>(g.size()), s, 2700.0, x, q, false);
@@ -175,6 +219,21 @@ TEST(NeighbourList, NeverMissesAContactOfFastSpinningSlenderGrains) {
   }
   EXPECT_GT(touching_seen, 100u);  // the spinning grains did collide
   EXPECT_GT(e.pairs().builds, 5);  // and the list was rebuilt many times
+}
+
+}  // namespace
+
+TEST(NeighbourList, NeverMissesAContactOfFastSpinningSlenderGrains) {
+  // Long grains (alpha = 0.3 to 0.5) placed with their capsules apart. (The test below isolates
+  // the rotation term of the staleness test.)
+  expect_spinning_grains_never_miss_a_contact(0.3, 0.5, false);
+}
+
+TEST(NeighbourList, NeverMissesAContactOfFastSpinningOblateGrains) {
+  // Flat grains (alpha = 3 and 2) placed merely apart, many within each other's bounding
+  // spheres: their rims sweep across the neighbours' slabs, so the list's slab test holds only
+  // while the turning term of the staleness test (PairShapes::turn_lever) is right.
+  expect_spinning_grains_never_miss_a_contact(3.0, 2.0, true);
 }
 
 TEST(NeighbourList, RebuildsForRotationAloneBeforeASweepingTipTouches) {
@@ -240,15 +299,18 @@ TEST(EngineForces, RunawayOverlapStopsTheRunAndNamesThePair) {
   EXPECT_NEAR(d.max_overlap_ratio, 0.6, 1e-9);
 }
 
-TEST(EngineForces, MatchDirectAllPairsEvaluation) {
-  // Every pair by brute force: bounding spheres, then cold-started PW, the same contact law with
-  // a fresh spring (its first increment is v_t dt), the floor, gravity. The engine's cell list,
-  // capsule filter and fixed-order gather must give the same net force and torque.
+namespace {
+
+/// Every pair by brute force: cold-started PW on all pairs, the same contact law with a fresh
+/// spring (its first increment is v_t dt), the floor, gravity. The engine's cell list, capsule
+/// and slab filters, separation certificates and fixed-order gather must give the same net force
+/// and torque.
+void expect_forces_match_direct_evaluation(std::span<const double> alphas) {
   Config c = isolated_config();
   c.domain.width = 0.03;
   c.fluid.gravity = 9.81;
   c.contact.friction = 0.5;
-  Grains g = random_cloud(500, 0.03, 0.03, 3, 0.1);
+  Grains g = random_cloud(500, 0.03, 0.03, 3, 0.1, alphas);
   const double dt = 1e-6;
   EngineSettings st = make_engine_settings(c, dt);
   st.max_overlap_ratio = 1e9;  // deep overlaps are fine here: only the bookkeeping is tested
@@ -306,6 +368,16 @@ TEST(EngineForces, MatchDirectAllPairsEvaluation) {
     EXPECT_LT((e.grains().force[k] - F[k]).norm(), 1e-12 * fscale) << "grain " << k;
     EXPECT_LT((e.grains().torque[k] - T[k]).norm(), 1e-12 * tscale) << "grain " << k;
   }
+}
+
+}  // namespace
+
+TEST(EngineForces, MatchDirectAllPairsEvaluation) {
+  expect_forces_match_direct_evaluation(kProlateAlphas);
+}
+
+TEST(EngineForces, MatchDirectAllPairsEvaluationWithOblateGrains) {
+  expect_forces_match_direct_evaluation(kMixedAlphas);
 }
 
 namespace {

@@ -292,6 +292,60 @@ TEST(PerramWertheim, RandomPairsMatchBruteForcePenetrationDepth) {
   }
 }
 
+// Oblate grains (alpha = a/b > 1, b the short semi-axis along u) and mixed prolate-oblate pairs,
+// the same check: PW's overlap and normal against the brute-force penetration depth, with the
+// overlap scale r the smaller inscribed radius. Tolerances as for prolate grains of the same
+// anisotropy (alpha = 3 is as elongated as 1/3; 5 is the flattest grain the config allows).
+TEST(PerramWertheim, OblateAndMixedPairsMatchBruteForcePenetrationDepth) {
+  std::mt19937_64 rng(2025);
+  const std::array<std::pair<double, double>, 6> cases{
+      {{1.5, 1.5}, {2.0, 2.0}, {3.0, 3.0}, {5.0, 5.0}, {0.5, 2.0}, {1.0, 3.0}}};
+  for (const auto& [alphaA, alphaB] : cases) {
+    const Spheroid sA = Spheroid::from_equivalent_radius(kRv, alphaA);
+    const Spheroid sB = Spheroid::from_equivalent_radius(kRv, alphaB);
+    const double r = std::min(sA.inscribed_radius(), sB.inscribed_radius());
+    const double worst = std::max(std::max(alphaA, 1.0 / alphaA), std::max(alphaB, 1.0 / alphaB));
+    const double tol_small = worst > 4.0 ? 0.03 : worst > 2.5 ? 0.015 : 0.01;
+    const double tol_large = worst > 4.0 ? 0.09 : worst > 2.5 ? 0.045 : 0.03;
+    // Measured at alpha = 5: 1.3 deg (small overlaps), 6.3 deg (large); below 4 deg otherwise.
+    const double ang_tol = worst > 4.0 ? 2.0 * kDeg : kDeg;  // x 2 (small), x 4 (large)
+    int n_small = 0, n_large = 0;
+    double err_small = 0, err_large = 0, ang_small = 0, ang_large = 0;
+    while (n_small < 100 || n_large < 100) {
+      const Vec3 uA = random_unit(rng), uB = random_unit(rng), e = random_unit(rng);
+      const double t = contact_distance(sA, uA, sB, uB, e) - uniform(rng, 0.0, 0.25 * r);
+      const OrientedSpheroid A(sA, Vec3(0.0, 0.0, 0.01), uA), B(sB, A.c + t * e, uB);
+      const DepthRef ref = brute_force_depth(A, B);
+      if (ref.depth < 1e-6 * r || ref.depth > 0.2 * r) continue;
+      const bool small = ref.depth <= 0.05 * r;
+      if (small ? n_small >= 100 : n_large >= 100) continue;
+      const PWContact c = perram_wertheim(A, B);
+      ASSERT_TRUE(c.touching);
+      const double err = std::fabs(c.overlap - ref.depth) / ref.depth;
+      const double ang = angle_between(c.normal, ref.normal);
+      if (small) {
+        ++n_small;
+        err_small = std::max(err_small, err);
+        ang_small = std::max(ang_small, ang);
+        ASSERT_LT(err, tol_small) << "alpha " << alphaA << ", " << alphaB << " depth/r "
+                                  << ref.depth / r;
+        ASSERT_LT(ang, 2.0 * ang_tol) << "alpha " << alphaA << ", " << alphaB;
+      } else {
+        ++n_large;
+        err_large = std::max(err_large, err);
+        ang_large = std::max(ang_large, ang);
+        ASSERT_LT(err, tol_large) << "alpha " << alphaA << ", " << alphaB << " depth/r "
+                                  << ref.depth / r;
+        ASSERT_LT(ang, 4.0 * ang_tol) << "alpha " << alphaA << ", " << alphaB;
+      }
+    }
+    std::printf(
+        "[ info ] alpha %.1f, %.1f: max rel. overlap error %.2e (<=0.05r), %.2e (<=0.2r); max "
+        "normal angle %.3f deg, %.3f deg\n",
+        alphaA, alphaB, err_small, err_large, ang_small / kDeg, ang_large / kDeg);
+  }
+}
+
 // touching <=> F < 1, against a dense inside/outside check of surface points (points of dA
 // inside B or points of dB inside A). Pairs are kept only when the brute-force signed depth
 // says they are clearly in or out (by 3 % of a), so the sampling verdict is reliable.
@@ -410,6 +464,61 @@ TEST(Capsule, NeverRejectsTouchingPairsAndRejectsMostFarPairs) {
       EXPECT_GE(rejected, far - 2);
     }
     EXPECT_GT(frac, 0.5) << "alpha " << alpha;
+  }
+}
+
+// The oblate grain's bound (its capsule is its bounding sphere; slab_apart adds the slab
+// |u . (x - c)| <= b) never rejects a touching pair: 10^5 random pairs of prolate, spherical and
+// oblate grains, mostly grazing. And the slab removes most of the far pairs that the bounding
+// spheres alone would keep.
+TEST(Capsule, OblateBoundNeverRejectsTouchingPairsAndTheSlabTightensIt) {
+  std::mt19937_64 rng(101);
+  const std::array<double, 7> alphas{0.3, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0};
+  const auto rejects = [](const Spheroid& sA, const OrientedSpheroid& A, const Spheroid& sB,
+                          const OrientedSpheroid& B, double margin) {
+    const Vec3 d = B.c - A.c;
+    if (!capsules_overlap(A.c, A.u, sA.capsule_half_length(), sA.capsule_radius(), B.c, B.u,
+                          sB.capsule_half_length(), sB.capsule_radius(), margin)) {
+      return true;
+    }
+    return (sA.is_oblate() && slab_apart(d, A.u, sA.b, B.u, sB.a, sB.b, margin)) ||
+           (sB.is_oblate() && slab_apart(-d, B.u, sB.b, A.u, sA.a, sA.b, margin));
+  };
+  int touching = 0;
+  for (int i = 0; i < 100000; ++i) {
+    const Spheroid sA = Spheroid::from_equivalent_radius(kRv, alphas[i % 7]);
+    const Spheroid sB = Spheroid::from_equivalent_radius(kRv, alphas[(i / 7) % 7]);
+    const Vec3 uA = random_unit(rng), uB = random_unit(rng), e = random_unit(rng);
+    const double f = i % 2 ? 1.0 - 1e-6 * uniform(rng, 0.0, 1.0) : uniform(rng, 0.0, 1.0);
+    const double t = contact_distance(sA, uA, sB, uB, e) * f;
+    const OrientedSpheroid A(sA, Vec3(0.01, 0.02, 0.03), uA), B(sB, A.c + t * e, uB);
+    if (!perram_wertheim(A, B).touching) continue;
+    ++touching;
+    ASSERT_FALSE(rejects(sA, A, sB, B, 0.0))
+        << "pair " << i << " alpha " << alphas[i % 7] << ", " << alphas[(i / 7) % 7];
+  }
+  EXPECT_GT(touching, 99000);
+
+  for (const double alpha : {2.0, 3.0, 5.0}) {
+    const Spheroid s = Spheroid::from_equivalent_radius(kRv, alpha);
+    int far = 0, by_slab = 0, by_sphere = 0;
+    for (int i = 0; i < 20000; ++i) {
+      const Vec3 uA = random_unit(rng), uB = random_unit(rng), e = random_unit(rng);
+      const double tc = contact_distance(s, uA, s, uB, e);
+      // Pairs whose bounding spheres are within 10 % of the bounding diameter of touching.
+      const double t = uniform(rng, tc, 1.1 * 2.0 * s.bounding_radius());
+      const OrientedSpheroid A(s, Vec3::Zero(), uA), B(s, t * e, uB);
+      if (perram_wertheim(A, B).touching) continue;
+      ++far;
+      by_slab += rejects(s, A, s, B, 0.0);
+      by_sphere += (B.c - A.c).norm() >= 2.0 * s.bounding_radius();
+    }
+    const double gain = static_cast<double>(by_slab - by_sphere) / far;
+    std::printf(
+        "[ info ] alpha %.1f: of %d non-touching pairs the bounding spheres reject %.1f %%, "
+        "spheres and slabs %.1f %%\n",
+        alpha, far, 100.0 * by_sphere / far, 100.0 * by_slab / far);
+    EXPECT_GT(gain, 0.2) << "alpha " << alpha;
   }
 }
 

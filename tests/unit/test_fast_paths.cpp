@@ -27,7 +27,9 @@ PWSettings pair_loop_settings() {
   s.exit_when_separated = true;
   return s;
 }
-constexpr double kAlphas[] = {0.3, 0.5, 0.6, 1.0};
+/// Prolate, spherical and oblate grains.
+constexpr double kAlphas[] = {0.3, 0.5, 0.6, 1.0, 1.5, 3.0};
+constexpr int kNAlphas = static_cast<int>(sizeof(kAlphas) / sizeof(kAlphas[0]));
 
 bool same_bits(double a, double b) {
   return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
@@ -112,8 +114,8 @@ TEST(FastPerramWertheim, SeparationExitNeverRejectsTouchingPairsAndIsOtherwiseBi
   std::int64_t exits = 0, touching = 0, apart_full = 0;
   const int n = 200000;
   for (int i = 0; i < n; ++i) {
-    const Spheroid sA = Spheroid::from_equivalent_radius(rv, alphas[i % 4]);
-    const Spheroid sB = Spheroid::from_equivalent_radius(rv, alphas[(i / 4) % 4]);
+    const Spheroid sA = Spheroid::from_equivalent_radius(rv, alphas[i % kNAlphas]);
+    const Spheroid sB = Spheroid::from_equivalent_radius(rv, alphas[(i / kNAlphas) % kNAlphas]);
     const Vec3 uA = random_unit(rng), uB = random_unit(rng), e = random_unit(rng);
     // Contact distance along e (F scales as |r|^2 along a fixed direction), then a distance from
     // 0.8 to 1.15 times it, and a tenth of the pairs within 1e-9 of it (the borderline).
@@ -168,8 +170,8 @@ TEST(FastPerramWertheim, TwoLaneSolveIsTheScalarSolveBitForBit) {
   OrientedSpheroid As[2], Bs[2];
   double guesses[2];
   for (int i = 0; i < n; ++i) {
-    const Spheroid sA = Spheroid::from_equivalent_radius(rv, alphas[i % 4]);
-    const Spheroid sB = Spheroid::from_equivalent_radius(rv, alphas[(i / 4) % 4]);
+    const Spheroid sA = Spheroid::from_equivalent_radius(rv, alphas[i % kNAlphas]);
+    const Spheroid sB = Spheroid::from_equivalent_radius(rv, alphas[(i / kNAlphas) % kNAlphas]);
     const Vec3 uA = random_unit(rng), uB = random_unit(rng), e = random_unit(rng);
     const Vec3 cA = 1e-2 * Vec3(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, 0, 1));
     const OrientedSpheroid A0(sA, cA, uA), B0(sB, cA + e, uB);
@@ -224,12 +226,12 @@ TEST(FastPairLoop, SeparationCertificateNeverAdmitsAContact) {
   // every moved pair apart. For spheres the bound is the exact gap, so a move of a little more
   // than the bound along the line of centres must make them touch (the test has teeth).
   std::mt19937_64 rng(71);
-  const double alphas[] = {0.3, 0.5, 0.6, 1.0};
+  const auto& alphas = kAlphas;
   const double rv = 2e-3, skin = 4e-4;
   int tested = 0, sphere_overshoots_touching = 0, sphere_overshoots = 0;
   for (int i = 0; i < 100000; ++i) {
-    const Spheroid sA = Spheroid::from_equivalent_radius(rv, alphas[i % 4]);
-    const Spheroid sB = Spheroid::from_equivalent_radius(rv, alphas[(i / 4) % 4]);
+    const Spheroid sA = Spheroid::from_equivalent_radius(rv, alphas[i % kNAlphas]);
+    const Spheroid sB = Spheroid::from_equivalent_radius(rv, alphas[(i / kNAlphas) % kNAlphas]);
     const Vec3 uA = random_unit(rng), uB = random_unit(rng), e = random_unit(rng);
     const OrientedSpheroid A0(sA, Vec3::Zero(), uA), B0(sB, e, uB);
     const double tc = 1.0 / std::sqrt(perram_wertheim(A0, B0).F);
@@ -239,7 +241,7 @@ TEST(FastPairLoop, SeparationCertificateNeverAdmitsAContact) {
     const PWContact pw = perram_wertheim(A, B, i % 3 == 0 ? -1.0 : uniform(rng, 0.2, 0.8),
                                          exit_early);  // F or a lower bound, as in the engine
     ASSERT_FALSE(pw.touching);
-    const double gap = separation_gap_bound(pw.F, sA.a, sB.a);
+    const double gap = separation_gap_bound(pw.F, sA.inscribed_radius(), sB.inscribed_radius());
     if (!(gap > 0.0)) continue;
     // The moves: a share of the gap for each grain, split between translation and turning.
     const double budget = gap * (1.0 - 1e-9);
@@ -250,11 +252,11 @@ TEST(FastPairLoop, SeparationCertificateNeverAdmitsAContact) {
       const Vec3 dir = (sign * e + 0.3 * random_unit(rng)).normalized();
       Vec3 dx = dir * (bound - turn);
       const Vec3 axis = random_unit(rng).cross(o.u).normalized();
-      // |u' - u| = 2 sin(theta / 2) = turn / b
-      const double theta = 2.0 * std::asin(std::min(1.0, turn / s.b / 2.0));
+      // |u' - u| = 2 sin(theta / 2) = turn / b, b the bounding radius
+      const double theta = 2.0 * std::asin(std::min(1.0, turn / s.bounding_radius() / 2.0));
       u = Quat(Eigen::AngleAxisd(theta, axis)) * o.u;
       c = o.c + dx;
-      return grain_motion(dx, u, o.u, s.capsule_half_length(), s.bounding_radius(), skin).body;
+      return grain_motion(dx, u, o.u, turn_lever(s), s.bounding_radius(), skin).body;
     };
     Vec3 cA, uA2, cB, uB2;
     const double mA = move(sA, A, shareA * budget, 1.0, cA, uA2);

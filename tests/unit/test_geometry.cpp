@@ -20,7 +20,9 @@ using sedpack::testing::random_unit;
 using sedpack::testing::uniform;
 
 constexpr double kRv = 2e-3;
-const double kAlphas[] = {0.3, 0.5, 0.8, 1.0};
+/// Prolate (alpha < 1), the sphere and oblate (alpha > 1) grains.
+const double kAlphas[] = {0.3, 0.5, 0.8, 1.0, 1.5, 2.0, 3.0, 5.0};
+constexpr std::size_t kNAlphas = sizeof(kAlphas) / sizeof(kAlphas[0]);
 
 void tangent_frame(const Vec3& u, Vec3& e1, Vec3& e2) {
   const Vec3 t = std::fabs(u.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
@@ -56,12 +58,22 @@ void gauss_legendre(int n, std::vector<double>& x, std::vector<double>& w) {
 // from_equivalent_radius (docs/PHYSICS.md section 1): volume of the sphere of radius r_v,
 // a/b = alpha.
 TEST(Spheroid, EquivalentRadiusKeepsVolumeAndAspectRatio) {
-  for (const double alpha : {0.1, 0.3, 0.5, 0.8, 1.0}) {
+  for (const double alpha : {0.1, 0.3, 0.5, 0.8, 1.0, 1.5, 3.0, 5.0}) {
     const Spheroid s = Spheroid::from_equivalent_radius(kRv, alpha);
     EXPECT_NEAR(s.volume(), 4.0 / 3.0 * kPi * kRv * kRv * kRv, 1e-14 * s.volume());
     EXPECT_NEAR(s.aspect_ratio(), alpha, 1e-14);
     EXPECT_NEAR(s.equivalent_radius(), kRv, 1e-15);
-    EXPECT_LE(s.a, s.b);
+    // b is the semi-axis along the symmetry axis: the long one for prolate grains, the short
+    // one for oblate grains.
+    if (alpha <= 1.0) {
+      EXPECT_LE(s.a, s.b);
+      EXPECT_FALSE(s.is_oblate());
+    } else {
+      EXPECT_GT(s.a, s.b);
+      EXPECT_TRUE(s.is_oblate());
+    }
+    EXPECT_EQ(s.bounding_radius(), std::max(s.a, s.b));
+    EXPECT_EQ(s.inscribed_radius(), std::min(s.a, s.b));
   }
 }
 
@@ -81,7 +93,7 @@ TEST(Spheroid, SphereVolumeAreaSphericity) {
 TEST(Spheroid, SurfaceAreaMatchesNumericalIntegration) {
   std::vector<double> x, w;
   gauss_legendre(200, x, w);
-  for (const double alpha : {0.05, 0.3, 0.5, 0.8, 0.99, 1.0}) {
+  for (const double alpha : {0.05, 0.3, 0.5, 0.8, 0.99, 1.0, 1.01, 1.5, 3.0, 5.0}) {
     const Spheroid s = Spheroid::from_equivalent_radius(kRv, alpha);
     double area = 0.0;
     for (std::size_t i = 0; i < x.size(); ++i) {
@@ -92,7 +104,7 @@ TEST(Spheroid, SurfaceAreaMatchesNumericalIntegration) {
     }
     EXPECT_NEAR(s.surface_area(), area, 1e-11 * area) << "alpha " << alpha;
     EXPECT_NEAR(s.sphericity(), kPi * 4.0 * kRv * kRv / area, 1e-11) << "alpha " << alpha;
-    if (alpha < 1.0) {
+    if (alpha != 1.0) {
       EXPECT_LT(s.sphericity(), 1.0);
     }
   }
@@ -141,7 +153,7 @@ TEST(Spheroid, InertiaMatchesNumericalIntegration) {
 TEST(Spheroid, ShapeMatricesAreInversesAndHaveTheRightEigenvalues) {
   std::mt19937_64 rng(1);
   for (int i = 0; i < 200; ++i) {
-    const Spheroid s = Spheroid::from_equivalent_radius(kRv, kAlphas[i % 4]);
+    const Spheroid s = Spheroid::from_equivalent_radius(kRv, kAlphas[i % kNAlphas]);
     const Vec3 u = random_unit(rng), d = Vec3::Random();
     const Mat3 Q = s.shape_matrix(u), M = s.inverse_shape_matrix(u);
     EXPECT_LT((Q * M - Mat3::Identity()).norm(), 1e-13);
@@ -167,7 +179,7 @@ TEST(Spheroid, ShapeMatricesAreInversesAndHaveTheRightEigenvalues) {
 TEST(Spheroid, SupportPointIsTheFurthestSurfacePoint) {
   std::mt19937_64 rng(4);
   for (int i = 0; i < 40; ++i) {
-    const Spheroid s = Spheroid::from_equivalent_radius(kRv, kAlphas[i % 4]);
+    const Spheroid s = Spheroid::from_equivalent_radius(kRv, kAlphas[i % kNAlphas]);
     const Vec3 c(0.01, -0.02, 0.03), u = random_unit(rng), d = 3.0 * random_unit(rng);
     const Vec3 p = s.support_point(c, u, d);
     EXPECT_NEAR(s.quad_M(u, p - c), 1.0, 1e-12);
@@ -195,12 +207,12 @@ TEST(Spheroid, SupportPointIsTheFurthestSurfacePoint) {
 TEST(Spheroid, SlabVolumeMatchesMonteCarlo) {
   std::mt19937_64 rng(6);
   for (int i = 0; i < 12; ++i) {
-    const Spheroid s = Spheroid::from_equivalent_radius(kRv, kAlphas[i % 4]);
+    const Spheroid s = Spheroid::from_equivalent_radius(kRv, kAlphas[i % kNAlphas]);
     const Vec3 u = random_unit(rng);
     const double cz = 0.05, H = s.half_height(u);
     const double zlo = cz + uniform(rng, -1.2, 0.5) * H, zhi = zlo + uniform(rng, 0.2, 1.5) * H;
     const int n = 400000;
-    const double L = s.b;
+    const double L = s.bounding_radius();
     int hits = 0;
     for (int k = 0; k < n; ++k) {
       const Vec3 p(uniform(rng, -L, L), uniform(rng, -L, L), cz + uniform(rng, -L, L));
@@ -226,12 +238,12 @@ TEST(Spheroid, SlabVolumeMatchesMonteCarlo) {
 TEST(Spheroid, ProjectedAreaMatchesRayGrid) {
   std::mt19937_64 rng(7);
   for (int i = 0; i < 12; ++i) {
-    const Spheroid s = Spheroid::from_equivalent_radius(kRv, kAlphas[i % 4]);
+    const Spheroid s = Spheroid::from_equivalent_radius(kRv, kAlphas[i % kNAlphas]);
     const Vec3 u = random_unit(rng), n = random_unit(rng);
     Vec3 e1, e2;
     tangent_frame(n, e1, e2);
     const int g = 1000;
-    const double L = s.b, h = 2.0 * L / g, nMn = s.quad_M(u, n);
+    const double L = s.bounding_radius(), h = 2.0 * L / g, nMn = s.quad_M(u, n);
     long hits = 0;
     for (int p = 0; p < g; ++p) {
       for (int q = 0; q < g; ++q) {
@@ -254,7 +266,7 @@ TEST(Spheroid, ProjectedAreaMatchesRayGrid) {
 TEST(FloorContact, OverlapAndPointMatchLowestSurfacePoint) {
   std::mt19937_64 rng(9);
   for (int i = 0; i < 40; ++i) {
-    const Spheroid s = Spheroid::from_equivalent_radius(kRv, kAlphas[i % 4]);
+    const Spheroid s = Spheroid::from_equivalent_radius(kRv, kAlphas[i % kNAlphas]);
     const Vec3 u = random_unit(rng);
     const double zf = 0.001;
     const Vec3 c(0.01, 0.02, zf + s.half_height(u) * uniform(rng, 0.8, 1.2));
@@ -272,10 +284,10 @@ TEST(FloorContact, OverlapAndPointMatchLowestSurfacePoint) {
     }
     const double brute = zf - lowest.z();
     // The sampled minimum is above the true one by O(spacing^2): within 1e-4 a.
-    EXPECT_GE(fc.overlap, brute - 1e-12 * s.b);
+    EXPECT_GE(fc.overlap, brute - 1e-12 * s.bounding_radius());
     EXPECT_LT(fc.overlap - brute, 1e-4 * s.a) << "grain " << i;
     EXPECT_EQ(fc.touching, fc.overlap > 0.0);
-    EXPECT_LT((fc.point - lowest).norm(), 2e-2 * s.b);
+    EXPECT_LT((fc.point - lowest).norm(), 2e-2 * s.bounding_radius());
     EXPECT_NEAR(fc.point.z(), c.z() - s.half_height(u), 1e-15);
     EXPECT_NEAR(s.quad_M(u, fc.point - c), 1.0, 1e-12);
   }

@@ -214,7 +214,15 @@ TEST_F(IoTest, ParticlesCsvMalformedInputNamesFileLineAndColumn) {
   expect_input_error(p, kHeader + "1,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0.002,0\n", 2, "a", "> 0");
   expect_input_error(p, kHeader + "1,0,0,0,1,0,0,0,0,0,0,0,0,0,-0.001,0.002,0\n", 2, "a", "> 0");
   expect_input_error(p, kHeader + "1,0,0,0,1,0,0,0,0,0,0,0,0,0,0.001,0,0\n", 2, "b", "> 0");
-  expect_input_error(p, kHeader + "1,0,0,0,1,0,0,0,0,0,0,0,0,0,0.003,0.002,0\n", 2, "a", "prolate");
+  // a > b is an oblate grain, not an error: it loads with its semi-axes as written.
+  {
+    spit(p, kHeader + "1,0,0,0,1,0,0,0,0,0,0,0,0,0,0.003,0.002,0\n");
+    const Grains g = read_particles_csv(p, 2700.0);
+    ASSERT_EQ(g.size(), 1U);
+    EXPECT_EQ(g.shape[0].a, 0.003);
+    EXPECT_EQ(g.shape[0].b, 0.002);
+    EXPECT_TRUE(g.shape[0].is_oblate());
+  }
   // fixed must be 0 or 1.
   expect_input_error(p, kHeader + "1,0,0,0,1,0,0,0,0,0,0,0,0,0,0.001,0.002,2\n", 2, "fixed",
                      "0 or 1");
@@ -746,10 +754,10 @@ TEST_F(IoTest, LammpsDataProblemsAreNamedWithFileAndLine) {
     std::string expect;
   } cases[] = {
       {"density", head + "1 1 1 1000 0.5 0.5 0.5\n" + ell, ":12: density 1000 differs"},
-      {"oblate", head + atom + "\nEllipsoids\n\n1 0.004 0.004 0.002 1 0 0 0\n",
-       ":16: shape (0.004, 0.004, 0.002)"},
+      {"flat", head + atom + "\nEllipsoids\n\n1 0.004 0.004 0 1 0 0 0\n",
+       ":16: shape (0.004, 0.004, 0)"},
       {"triaxial", head + atom + "\nEllipsoids\n\n1 0.002 0.003 0.004 1 0 0 0\n",
-       "shapex = shapey <= shapez"},
+       "shapex = shapey, both > 0"},
       {"no shape", head + atom, ":12: atom-ID 1 has no Ellipsoids line"},
       {"quaternion", head + atom + "\nEllipsoids\n\n1 0.002 0.002 0.004 2 0 0 0\n",
        ":16: quaternion norm 2"},

@@ -447,7 +447,7 @@ ContactList find_contacts(const Grains& g, const PeriodicXY& box, double normal_
           const Spheroid& sb = g.shape[j];
           OrientedSpheroid B = os[j];
           B.c = A.c + box.minimum_image(os[j].c - A.c);
-          const double reach = sa.b + sb.b;
+          const double reach = sa.bounding_radius() + sb.bounding_radius();
           if ((B.c - A.c).squaredNorm() >= reach * reach) continue;
           if (!capsules_overlap(A.c, A.u, sa.capsule_half_length(), sa.capsule_radius(), B.c, B.u,
                                 sb.capsule_half_length(), sb.capsule_radius())) {

@@ -68,6 +68,8 @@ struct Interval {
 constexpr Interval kPositive{0.0, false, kInf, false};
 constexpr Interval kNonNegative{0.0, true, kInf, false};
 constexpr Interval kUnitOpenClosed{0.0, false, 1.0, true};
+/// particles.aspect_ratio: prolate below 1, oblate above, the contact solver tested over it.
+constexpr Interval kAspectRatio{0.0, false, 5.0, true};
 
 std::string bound_text(double v) {
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
@@ -247,7 +249,7 @@ void apply_key(Config& c, const std::string& key, const toml::node& n, const Sit
   } else if (key == "particles.equivalent_radius") {
     c.particles.equivalent_radius = read_number(n, key, site, kPositive, "m");
   } else if (key == "particles.aspect_ratio") {
-    c.particles.aspect_ratio = read_number(n, key, site, kUnitOpenClosed, "");
+    c.particles.aspect_ratio = read_number(n, key, site, kAspectRatio, "");
   } else if (key == "particles.density") {
     c.particles.density = read_number(n, key, site, kPositive, "kg/m^3");
   } else if (key == "particles.initial") {
@@ -594,9 +596,10 @@ void plausibility_check(const Config& c, const Spheroid& shape, const Site& site
   const double column = std::max(c.domain.height, c.fluid.column_height);
   const double area = c.domain.width * c.domain.width;
   // The base layer is a saturated random layer: about one grain per footprint, at most
-  // area / (pi a^2) (every grain upright).
+  // area / (pi r^2), r the smallest semi-axis (every prolate grain upright, every oblate one on
+  // its edge: an upper bound).
   if (random && c.domain.base == BaseKind::RandomLayer) {
-    const double n_base = area / (kPi * shape.a * shape.a);
+    const double n_base = area / (kPi * shape.inscribed_radius() * shape.inscribed_radius());
     const double limit = std::max(100.0 * static_cast<double>(c.particles.count), 1e5);
     if (n_base > limit) {
       fail(site, fmt::format("domain.width = {} m needs a base layer of up to {:.3g} fixed grains "
@@ -619,19 +622,21 @@ void plausibility_check(const Config& c, const Spheroid& shape, const Site& site
                         (18.0 * c.fluid.viscosity));
   }
   const double impact = v * std::sqrt(0.5 * m / k);
-  if (impact > shape.a) {
+  const double minor = shape.inscribed_radius();
+  const char* minor_name = shape.is_oblate() ? "b" : "a";
+  if (impact > minor) {
     fail(site, fmt::format("grains would meet at up to {:.3g} m/s (fluid.gravity = {} m/s^2 over "
                            "the {} m column) and overlap by {:.3g} m, more than their minor "
-                           "semi-axis a = {:.3g} m: lower fluid.gravity or raise "
+                           "semi-axis {} = {:.3g} m: lower fluid.gravity or raise "
                            "contact.normal_stiffness",
-                           v, c.fluid.gravity, column, impact, shape.a));
+                           v, c.fluid.gravity, column, impact, minor_name, minor));
   }
   const double sag = m * g_eff / k;
-  if (sag > 0.05 * shape.a) {
+  if (sag > 0.05 * minor) {
     fail(site, fmt::format("a grain's buoyant weight alone would press it {:.3g} m into its "
-                           "support, more than 5 % of a = {:.3g} m: contact.normal_stiffness = {} "
+                           "support, more than 5 % of {} = {:.3g} m: contact.normal_stiffness = {} "
                            "N/m is too soft for fluid.gravity = {} m/s^2",
-                           sag, shape.a, k, c.fluid.gravity));
+                           sag, minor_name, minor, k, c.fluid.gravity));
   }
   // Analysis: the profile's bins over the column, and a slab inside it.
   if (column / c.analysis.profile_bin > kMaxProfileBinsOverColumn) {
@@ -657,16 +662,20 @@ void plausibility_check(const Config& c, const Spheroid& shape, const Site& site
 void cross_check(const Config& c, const Site& site) {
   const Spheroid shape =
       Spheroid::from_equivalent_radius(c.particles.equivalent_radius, c.particles.aspect_ratio);
-  const double b = shape.b;
+  // The long semi-axis: b = r_v alpha^(-2/3) for a prolate grain, a = r_v alpha^(1/3) for an
+  // oblate one.
+  const double b = shape.bounding_radius();
+  const char* b_name = shape.is_oblate() ? "a" : "b";
+  const char* b_formula = shape.is_oblate() ? "alpha^(1/3)" : "alpha^(-2/3)";
   // With periodic x and y a grain of long semi-axis b reaches 2b across; two copies of one grain
   // a width w apart cannot touch when w >= 2 * (2b). The neighbour search also assumes it.
   if (c.domain.width < 4.0 * b) {
-    fail(site, fmt::format("domain.width = {} is too small: it must be at least 2 * (2 * b) = {} m "
-                           "so that a grain cannot touch its own periodic image (b = r_v * "
-                           "alpha^(-2/3) = {} m for particles.equivalent_radius = {} and "
+    fail(site, fmt::format("domain.width = {} is too small: it must be at least 2 * (2 * {}) = {} "
+                           "m so that a grain cannot touch its own periodic image ({} = r_v * "
+                           "{} = {} m for particles.equivalent_radius = {} and "
                            "particles.aspect_ratio = {})",
-                           c.domain.width, 4.0 * b, b, c.particles.equivalent_radius,
-                           c.particles.aspect_ratio));
+                           c.domain.width, b_name, 4.0 * b, b_name, b_formula, b,
+                           c.particles.equivalent_radius, c.particles.aspect_ratio));
   }
   if (c.fluid.model == FluidModel::Stokes) {
     if (!(c.fluid.density > 0.0) || !(c.fluid.viscosity > 0.0)) {
@@ -679,12 +688,12 @@ void cross_check(const Config& c, const Site& site) {
     if (!err.empty()) fail(site, err);
   }
   // A random fill places grains at random orientations inside the fill region, so at least one
-  // grain of any orientation (height 2b) must fit.
+  // grain of any orientation (height 2b, b the long semi-axis) must fit.
   if (c.particles.initial == "random" && c.particles.count > 0 && c.domain.height < 2.0 * b) {
     fail(site,
-         fmt::format("domain.height = {} is too small: a random fill needs at least 2 * b = {} m "
-                     "(b = r_v * alpha^(-2/3) = {} m)",
-                     c.domain.height, 2.0 * b, b));
+         fmt::format("domain.height = {} is too small: a random fill needs at least 2 * {} = {} m "
+                     "({} = r_v * {} = {} m)",
+                     c.domain.height, b_name, 2.0 * b, b_name, b_formula, b));
   }
   // A grain asleep must be static by the stop criterion (docs/PHYSICS.md, "Sleeping"): it falls
   // asleep below sleep_force_ratio, wakes at sleep_wake_ratio, and both must stay below the

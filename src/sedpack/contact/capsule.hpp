@@ -1,5 +1,7 @@
-// Mid-phase filter: the exact bounding capsule of a prolate spheroid is the segment
-// c +- (b - a) u swept by a sphere of radius a. Two grains can touch only if their capsules do.
+// Mid-phase filters. The exact bounding capsule of a prolate spheroid is the segment
+// c +- (b - a) u swept by a sphere of radius a: two grains can touch only if their capsules do.
+// An oblate spheroid's capsule is its bounding sphere; its slab |u . (x - c)| <= b (b the short
+// semi-axis) is the tight part of its bound (slab_apart).
 #pragma once
 
 #include <algorithm>
@@ -58,6 +60,18 @@ namespace sedpack {
     return false;
   }
   return segment_distance_squared(cA, hA * uA, cB, hB * uB) < reach * reach;
+}
+
+/// True when grain B cannot come within `margin` of grain A because they are apart along A's
+/// symmetry axis uA: A lies in the slab |uA . (x - cA)| <= bA, B (semi-axes aB equatorial, bB
+/// along uB) in |uA . (x - cB)| <= sqrt(uA^T Q_B uA) = sqrt(aB^2 + (bB^2 - aB^2) (uA . uB)^2), its
+/// support half-width; d = cB - cA. A sufficient condition for a gap > margin, never true for a
+/// touching pair.
+[[nodiscard]] inline bool slab_apart(const Vec3& d, const Vec3& uA, double bA, const Vec3& uB,
+                                     double aB, double bB, double margin) {
+  const double c = uA.dot(uB);
+  const double hB = std::sqrt(aB * aB + (bB * bB - aB * aB) * c * c);
+  return std::fabs(uA.dot(d)) > bA + hB + margin;
 }
 
 }  // namespace sedpack

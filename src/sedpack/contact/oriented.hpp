@@ -1,4 +1,4 @@
-// A grain's shape as the contact solver sees it: centre, long axis, and the two scalars that
+// A grain's shape as the contact solver sees it: centre, symmetry axis, and the two scalars that
 // make up Q = a2 I + k u u^T (and M = Q^-1 = ia2 I + km u u^T). Built once per grain per step.
 #pragma once
 
@@ -8,11 +8,11 @@ namespace sedpack {
 
 struct OrientedSpheroid {
   Vec3 c = Vec3::Zero();   ///< centre [m]
-  Vec3 u = Vec3::UnitZ();  ///< unit long axis
+  Vec3 u = Vec3::UnitZ();  ///< unit symmetry axis (body z)
   double a2 = 1.0;         ///< a^2
-  double k = 0.0;          ///< b^2 - a^2 (>= 0)
+  double k = 0.0;          ///< b^2 - a^2 (> 0 prolate, < 0 oblate)
   double ia2 = 1.0;        ///< 1 / a^2
-  double km = 0.0;         ///< 1/b^2 - 1/a^2 (<= 0)
+  double km = 0.0;         ///< 1/b^2 - 1/a^2 (< 0 prolate, > 0 oblate)
 
   OrientedSpheroid() = default;
   OrientedSpheroid(const Spheroid& s, const Vec3& centre, const Vec3& axis)

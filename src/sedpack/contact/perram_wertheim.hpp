@@ -47,7 +47,8 @@ struct PWContact {
 
 namespace detail {
 
-/// x = G(l)^-1 v for G = s I + p uA uA^T + q uB uB^T (s > 0, p, q >= 0).
+/// x = G(l)^-1 v for G = s I + p uA uA^T + q uB uB^T (s > 0; p, q of either sign: positive for a
+/// prolate grain, negative for an oblate one, with s + p > 0 and s + q > 0).
 inline Vec3 solve_G(const OrientedSpheroid& A, const OrientedSpheroid& B, double l, const Vec3& v) {
   const double s = (1.0 - l) * A.a2 + l * B.a2;
   const double p = (1.0 - l) * A.k;
@@ -57,7 +58,7 @@ inline Vec3 solve_G(const OrientedSpheroid& A, const OrientedSpheroid& B, double
   const double vb = B.u.dot(v);
   // (s + p) alpha + q c beta = va ;  p c alpha + (s + q) beta = vb, with alpha = uA.x, beta = uB.x
   const double m11 = s + p, m12 = q * c, m21 = p * c, m22 = s + q;
-  const double det = m11 * m22 - m12 * m21;  // >= s^2 + s (p + q) > 0
+  const double det = m11 * m22 - m12 * m21;  // > 0 (see System::set)
   const double alpha = (m22 * va - m12 * vb) / det;
   const double beta = (m11 * vb - m21 * va) / det;
   return (v - (p * alpha) * A.u - (q * beta) * B.u) / s;
@@ -134,7 +135,9 @@ inline PWContact perram_wertheim(const OrientedSpheroid& A, const OrientedSphero
       m12 = q * cab;
       m21 = p * cab;
       m22 = s + q;
-      idet = 1.0 / (m11 * m22 - m12 * m21);  // det >= s^2 + s (p + q) > 0
+      // det = (s + p)(s + q) - p q c^2 > 0: if p q <= 0 it is at least (s + p)(s + q) > 0, else
+      // at least (s + p)(s + q) - p q = s (s + p + q) > 0 (s + p + q = (1 - l) b_A^2 + l b_B^2).
+      idet = 1.0 / (m11 * m22 - m12 * m21);
     }
     [[nodiscard]] double alpha(double ra, double rb) const { return (m22 * ra - m12 * rb) * idet; }
     [[nodiscard]] double beta(double ra, double rb) const { return (m11 * rb - m21 * ra) * idet; }
@@ -220,11 +223,12 @@ inline PWContact perram_wertheim(const OrientedSpheroid& A, const OrientedSphero
 }
 
 /// A lower bound on the gap between the surfaces of two spheroids whose contact function is F
-/// (or any lower bound of it, such as the S of a PW iterate), with semi-minor axes a_A and a_B:
-/// (sqrt(F) - 1 - 1e-12)(a_A + a_B), negative when F is not clearly above 1. Why: F > 1 means
-/// the grains scaled by sqrt(F) about their centres do not overlap; a spheroid contains the ball
-/// of radius a about its centre and is convex, so scaled by t it contains its parallel body at
-/// distance (t - 1) a; the 1e-12 covers the rounding of F and of the root.
+/// (or any lower bound of it, such as the S of a PW iterate), with inscribed radii a_A and a_B
+/// (the smallest semi-axes, Spheroid::inscribed_radius): (sqrt(F) - 1 - 1e-12)(a_A + a_B),
+/// negative when F is not clearly above 1. Why: F > 1 means the grains scaled by sqrt(F) about
+/// their centres do not overlap; a spheroid contains the ball of radius a about its centre and is
+/// convex, so scaled by t it contains its parallel body at distance (t - 1) a; the 1e-12 covers
+/// the rounding of F and of the root.
 [[nodiscard]] inline double separation_gap_bound(double F, double a_A, double a_B) {
   if (!(F > 1.0)) return -1.0;
   return (std::sqrt(F) - 1.0 - 1e-12) * (a_A + a_B);

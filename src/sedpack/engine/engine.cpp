@@ -6,11 +6,11 @@ namespace sedpack {
 
 TimeStepInfo auto_time_step(const Grains& g, const ContactParams& c, int steps_per_collision) {
   // Smallest effective mass of a grain-grain contact: each grain contributes
-  // 1/m + l^2 / I_perp with the largest normal lever arm l = b - a (docs/PHYSICS.md section 9).
+  // 1/m + l^2 / I_perp with the largest normal lever arm l = |b - a| (docs/PHYSICS.md section 9).
   double inv_sum_max = 0.0;
   for (std::size_t k = 0; k < g.size(); ++k) {
     if (g.fixed[k]) continue;
-    const double lever = g.shape[k].b - g.shape[k].a;
+    const double lever = g.shape[k].normal_lever();
     const double inv = 1.0 / g.mass[k] + lever * lever / g.inertia[k].x();
     inv_sum_max = std::max(inv_sum_max, inv);
   }

@@ -185,7 +185,7 @@ class Engine {
     floor_spring_.assign(n, Vec3::Zero());
     floor_law_.resize(n);
     floor_reach_.resize(n);
-    for (std::size_t k = 0; k < n; ++k) floor_reach_[k] = 2.0 * g_.shape[k].b;
+    for (std::size_t k = 0; k < n; ++k) floor_reach_[k] = 2.0 * g_.shape[k].bounding_radius();
     for (std::size_t k = 0; k < n; ++k) floor_law_[k] = law_.pair_constants(g_.mass[k]);
     floor_active_.assign(n, 0);
     motion_.assign(n, 0.0);
@@ -808,7 +808,7 @@ class Engine {
             pair_fn_[p] = cf.fn;
             pair_ft_[p] = cf.ft;
             pair_overlap_[p] =
-                tc.overlap / std::min(pair_shapes_.cap_radius[a], pair_shapes_.cap_radius[b]);
+                tc.overlap / std::min(pair_shapes_.inner_radius[a], pair_shapes_.inner_radius[b]);
             overlap_max = std::max(overlap_max, pair_overlap_[p]);  // as before: a NaN is skipped
           }
           // A pair not in contact holds +0 spring, force and torques. Only a pair that was in
@@ -1155,7 +1155,7 @@ class Engine {
   /// Grain k's motion since the last build (the staleness test and the certificate bound).
   [[gnu::always_inline]] GrainMotion motion_of(std::int64_t k, const Vec3& u, double skin) const {
     return grain_motion(image_(g_.x[k] - pairs_.x_ref[k]), u, pairs_.u_ref[k],
-                        pair_shapes_.half_length[k], pair_shapes_.radius[k], skin);
+                        pair_shapes_.turn_lever[k], pair_shapes_.radius[k], skin);
   }
   /// motion_ of the current state: zero right after a build, else recomputed (after a load).
   void refresh_motion() {
@@ -1255,7 +1255,7 @@ class Engine {
   /// grains' motions since then (triangle inequality).
   [[nodiscard]] double certified_gap(const PWContact& pw, std::int32_t a, std::int32_t b) const {
     if (pw.touching || !(pw.F > 1.0)) return -1.0;
-    return separation_gap_bound(pw.F, pair_shapes_.cap_radius[a], pair_shapes_.cap_radius[b]) -
+    return separation_gap_bound(pw.F, pair_shapes_.inner_radius[a], pair_shapes_.inner_radius[b]) -
            (motion_[a] + motion_[b]);
   }
   /// -v if neg, else v: the sign bits flipped by a mask (exactly -v; no branch).
@@ -1350,7 +1350,7 @@ class Engine {
   std::vector<double> pair_fn_, pair_ft_, pair_overlap_;
   std::vector<typename Law::PairConstants> pair_law_;   ///< per pair, from its effective mass
   std::vector<typename Law::PairConstants> floor_law_;  ///< per grain, effective mass = its mass
-  std::vector<double> floor_reach_;  ///< 2 b: a centre this high above the floor is off it [m]
+  std::vector<double> floor_reach_;  ///< 2 max(a, b): a centre this high above the floor is off it [m]
   std::vector<Vec3> floor_spring_;
   std::vector<std::uint8_t> floor_active_;
   std::vector<double> floor_fn_, floor_ft_;

@@ -4,11 +4,17 @@ namespace sedpack {
 
 double Spheroid::surface_area() const {
   const double ratio = a / b;
-  if (ratio >= 1.0 - 1e-12) {
-    return 4.0 * kPi * a * a;  // sphere (and the limit of the formula below)
+  if (std::fabs(ratio - 1.0) <= 1e-12) {
+    return 4.0 * kPi * a * a;  // sphere (and the limit of both formulas below)
   }
-  const double e = std::sqrt(1.0 - ratio * ratio);  // eccentricity of the meridian ellipse
-  return 2.0 * kPi * a * a * (1.0 + std::asin(e) / (ratio * e));
+  if (ratio < 1.0) {
+    // Prolate: e the eccentricity of the meridian ellipse, e^2 = 1 - a^2/b^2.
+    const double e = std::sqrt(1.0 - ratio * ratio);
+    return 2.0 * kPi * a * a * (1.0 + std::asin(e) / (ratio * e));
+  }
+  // Oblate: e^2 = 1 - b^2/a^2; S = 2 pi a^2 (1 + (1 - e^2) atanh(e) / e).
+  const double e = std::sqrt(1.0 - 1.0 / (ratio * ratio));
+  return 2.0 * kPi * a * a * (1.0 + (1.0 - e * e) * std::atanh(e) / e);
 }
 
 double Spheroid::sphericity() const {

@@ -1,9 +1,11 @@
-// Prolate spheroid x^2/a^2 + y^2/a^2 + z^2/b^2 = 1 in the body frame (a <= b, aspect ratio a/b).
+// Spheroid x^2/a^2 + y^2/a^2 + z^2/b^2 = 1 in the body frame, aspect ratio alpha = a/b: prolate
+// for alpha < 1 (b the long semi-axis), a sphere at 1, oblate for alpha > 1 (b the short one).
+// Body z is the symmetry axis u in both cases (docs/PHYSICS.md section 2).
 //
 // Everything a grain's shape contributes to the engine and the analysis: volume, area, inertia,
 // the shape matrix Q = R diag(a^2, a^2, b^2) R^T and its inverse M, horizontal slab volumes,
 // projected areas, support points and bounding volumes. A spheroid's matrices are
-// a^2 I + (b^2 - a^2) u u^T, so every function here works from the long axis u alone.
+// a^2 I + (b^2 - a^2) u u^T, so every function here works from the symmetry axis u alone.
 #pragma once
 
 #include <algorithm>
@@ -15,9 +17,9 @@ namespace sedpack {
 
 struct Spheroid {
   double a = 1.0;  ///< equatorial semi-axis [m]
-  double b = 1.0;  ///< polar (long) semi-axis [m], b >= a
+  double b = 1.0;  ///< polar semi-axis, along the symmetry axis [m]
 
-  /// Grain with the volume of a sphere of radius r_v and aspect ratio alpha = a/b in (0, 1].
+  /// Grain with the volume of a sphere of radius r_v and aspect ratio alpha = a/b > 0.
   [[nodiscard]] static Spheroid from_equivalent_radius(double r_v, double alpha) {
     return {r_v * std::cbrt(alpha), r_v / std::cbrt(alpha * alpha)};
   }
@@ -26,7 +28,7 @@ struct Spheroid {
   [[nodiscard]] double volume() const { return 4.0 / 3.0 * kPi * a * a * b; }
   /// Radius of the sphere of equal volume.
   [[nodiscard]] double equivalent_radius() const { return std::cbrt(a * a * b); }
-  /// Closed-form surface area of a prolate spheroid (4 pi a^2 for a sphere).
+  /// Closed-form surface area (4 pi a^2 for a sphere; prolate and oblate formulas otherwise).
   [[nodiscard]] double surface_area() const;
   /// Sphericity phi = pi d_v^2 / surface area.
   [[nodiscard]] double sphericity() const;
@@ -35,11 +37,21 @@ struct Spheroid {
     const double ip = mass * (a * a + b * b) / 5.0;
     return {ip, ip, 2.0 * mass * a * a / 5.0};
   }
-  /// Radius of the bounding sphere about the centre.
+  [[nodiscard]] bool is_oblate() const { return a > b; }
+  /// Radius of the bounding sphere about the centre (the largest semi-axis).
   [[nodiscard]] double bounding_radius() const { return std::max(a, b); }
-  /// The exact bounding capsule: segment c +- half_length * u, radius a.
+  /// Radius of the largest ball about the centre inside the grain (the smallest semi-axis).
+  [[nodiscard]] double inscribed_radius() const { return std::min(a, b); }
+  /// Bounding capsule: the segment c +- capsule_half_length() u swept by a ball of radius
+  /// capsule_radius(). For a prolate grain it is exact (the segment c +- (b - a) u, radius a:
+  /// every point of the spheroid is within a of it); for a sphere and an oblate grain it is the
+  /// bounding sphere (half-length 0, radius a), which the pair search tightens with the slab
+  /// |u . (x - c)| <= b (neighbor/pair_list.hpp).
   [[nodiscard]] double capsule_half_length() const { return std::max(b - a, 0.0); }
-  [[nodiscard]] double capsule_radius() const { return std::min(a, b); }
+  [[nodiscard]] double capsule_radius() const { return a; }
+  /// Largest distance between the centre and the line of a surface normal: |b - a| (the lever
+  /// arm of a normal contact force; for an ellipse of semi-axes p >= q it is p - q).
+  [[nodiscard]] double normal_lever() const { return std::fabs(b - a); }
 
   /// Q = a^2 I + (b^2 - a^2) u u^T.
   [[nodiscard]] Mat3 shape_matrix(const Vec3& u) const {

@@ -288,9 +288,9 @@ Grains read_lammps_data(const fs::path& path, double density, LammpsBox* box_out
     if (it == shapes.end())
       throw fail(a.line, fmt::format("atom-ID {} has no Ellipsoids line", a.id));
     const Shape& s = it->second;
-    if (!(s.sx > 0.0) || s.sx != s.sy || s.sz < s.sx) {
-      throw fail(s.line, fmt::format("shape ({}, {}, {}): sedpack grains are prolate spheroids "
-                                     "about the body z axis (shapex = shapey <= shapez)",
+    if (!(s.sx > 0.0) || !(s.sz > 0.0) || s.sx != s.sy) {
+      throw fail(s.line, fmt::format("shape ({}, {}, {}): sedpack grains are spheroids about the "
+                                     "body z axis (shapex = shapey, both > 0, shapez > 0)",
                                      s.sx, s.sy, s.sz));
     }
     Quat q = s.q;

@@ -160,10 +160,6 @@ Grains parse_particles_csv(std::string_view text, const std::string& file, doubl
     }
     if (!(val[kA] > 0.0)) throw fail(kA, fmt::format("semi-axis a = {} must be > 0", val[kA]));
     if (!(val[kB] > 0.0)) throw fail(kB, fmt::format("semi-axis b = {} must be > 0", val[kB]));
-    if (val[kA] > val[kB]) {
-      throw fail(kA, fmt::format("a = {} exceeds b = {}: grains must be prolate (a <= b)", val[kA],
-                                 val[kB]));
-    }
     if (val[kFixed] != 0.0 && val[kFixed] != 1.0) {
       throw fail(kFixed, fmt::format("'{}' must be 0 or 1", fields[*pos[kFixed]]));
     }

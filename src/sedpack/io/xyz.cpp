@@ -19,7 +19,7 @@ void write_extended_xyz(const Grains& g, const PeriodicXY& box, const std::files
     const double h = g.shape[i].half_height(long_axis(g.q[i]));
     z_lo = std::min(z_lo, g.x[i].z() - h);
     z_top = std::max(z_top, g.x[i].z() + h);
-    max_b = std::max(max_b, g.shape[i].b);
+    max_b = std::max(max_b, g.shape[i].bounding_radius());
   }
   // Margin of one grain length above the top; an empty state still gets a non-degenerate cell.
   const double margin = max_b > 0.0 ? 2.0 * max_b : std::max(box.lx, box.ly);

@@ -32,13 +32,22 @@ int unique_offsets(int n, int out[3]) {
 }
 
 /// The list's criterion for a pair whose minimum-image separation is d (b relative to a):
-/// bounding spheres closer than skin, then bounding capsules closer than skin.
+/// bounding spheres closer than skin, then bounding capsules closer than skin, then, when one of
+/// the two is oblate, the slabs of the oblate ones closer than skin.
 bool in_list(const PairShapes& sh, const std::vector<Vec3>& u, std::int32_t a, std::int32_t b,
              const Vec3& d, double skin) {
   const double cut = sh.radius[a] + sh.radius[b] + skin;
-  return d.squaredNorm() < cut * cut &&
-         capsules_overlap(Vec3::Zero(), u[a], sh.half_length[a], sh.cap_radius[a], d, u[b],
-                          sh.half_length[b], sh.cap_radius[b], skin);
+  if (!(d.squaredNorm() < cut * cut &&
+        capsules_overlap(Vec3::Zero(), u[a], sh.half_length[a], sh.cap_radius[a], d, u[b],
+                         sh.half_length[b], sh.cap_radius[b], skin))) {
+    return false;
+  }
+  if (sh.axial[a] < sh.equatorial[a] &&
+      slab_apart(d, u[a], sh.axial[a], u[b], sh.equatorial[b], sh.axial[b], skin)) {
+    return false;
+  }
+  return !(sh.axial[b] < sh.equatorial[b] &&
+           slab_apart(-d, u[b], sh.axial[b], u[a], sh.equatorial[a], sh.axial[a], skin));
 }
 
 std::vector<Vec3> long_axes(const Grains& g) {
@@ -54,6 +63,10 @@ PairShapes::PairShapes(const Grains& g) {
     radius.push_back(s.bounding_radius());
     half_length.push_back(s.capsule_half_length());
     cap_radius.push_back(s.capsule_radius());
+    inner_radius.push_back(s.inscribed_radius());
+    turn_lever.push_back(sedpack::turn_lever(s));
+    equatorial.push_back(s.a);
+    axial.push_back(s.b);
   }
 }
 
@@ -177,7 +190,7 @@ bool PairList::stale(const Grains& g, const PeriodicXY& box, const PairShapes& s
 #pragma omp parallel for reduction(| : moved) schedule(static) if (n >= 256)
   for (std::int64_t k = 0; k < n; ++k) {
     if (grain_motion(box.minimum_image(g.x[k] - x_ref[k]), long_axis(g.q[k]), u_ref[k],
-                     shapes.half_length[k], shapes.radius[k], skin)
+                     shapes.turn_lever[k], shapes.radius[k], skin)
             .stale) {
       moved = 1;
     }

@@ -26,16 +26,26 @@
 namespace sedpack {
 
 /// What the pair search needs of each grain's shape, one entry per grain [m]: the bounding-sphere
-/// radius (cell size and first test) and the bounding capsule (half-length h of its segment
-/// along the long axis, 0 for a sphere, and its radius).
+/// radius (cell size and first test), the bounding capsule (half-length h of its segment along
+/// the symmetry axis, 0 for a sphere and an oblate grain, and its radius), the inscribed radius
+/// (separation certificates), the turning lever of the staleness test (h for a prolate grain, 0
+/// for a sphere, the bounding radius for an oblate grain, whose slab test depends on its axis)
+/// and the semi-axes a (equatorial) and b (along the axis) for the oblate slab test.
+/// The turning lever of grain_motion's staleness test for one shape (PairShapes::turn_lever).
+[[nodiscard]] inline double turn_lever(const Spheroid& s) {
+  return s.is_oblate() ? s.bounding_radius() : s.capsule_half_length();
+}
+
 struct PairShapes {
-  std::vector<double> radius, half_length, cap_radius;
+  std::vector<double> radius, half_length, cap_radius, inner_radius, turn_lever, equatorial, axial;
   PairShapes() = default;
   explicit PairShapes(const Grains& g);
 };
 
 /// Candidate pairs (i < j, sorted) whose bounding spheres are closer than `skin` and whose
-/// bounding capsules (axes long_axis(g.q)) are closer than `skin` as well. Pairs of two fixed
+/// bounding capsules (axes long_axis(g.q)) are closer than `skin` as well; when a grain is oblate,
+/// also its slab |u . (x - c)| <= b and the other grain's extent along u (slab_apart in
+/// contact/capsule.hpp) must be closer than `skin`. Pairs of two fixed
 /// grains are left out. Cell-list search, parallel, thread-count independent output.
 std::vector<std::pair<std::int32_t, std::int32_t>> cell_list_pairs(const Grains& g,
                                                                    const PeriodicXY& box,
@@ -49,12 +59,13 @@ std::vector<std::pair<std::int32_t, std::int32_t>> brute_force_pairs(const Grain
                                                                      double skin);
 
 /// How far grain k may have moved since the list's build, from its minimum-image displacement
-/// dx and the change of its long axis u - u_ref: `stale` when its capsule may have left the skin,
-/// |dx| + h |du| > skin / 2 (see the file comment; for h = 0 exactly |dx|^2 > skin^2 / 4), and
-/// `body`, a bound on how far any point of the spheroid itself has moved: |dx| + b |du| (b the
-/// semi-major axis; a point at distance rho <= b from the centre moves by at most rho |du| when
-/// the axis turns from u_ref to u, the twist about u leaving the body unchanged), and |dx| for a
-/// sphere (h = 0), which turning leaves unchanged.
+/// dx and the change of its symmetry axis u - u_ref: `stale` when its bounding volume may have
+/// left the skin, |dx| + h |du| > skin / 2 with h the turning lever (PairShapes::turn_lever; see
+/// the file comment; for h = 0, a sphere, exactly |dx|^2 > skin^2 / 4), and `body`, a bound on
+/// how far any point of the spheroid itself has moved: |dx| + b |du| (b the bounding radius; a
+/// point at distance rho <= b from the centre moves by at most rho |du| when the axis turns from
+/// u_ref to u, the twist about u leaving the body unchanged), and |dx| for a sphere (h = 0),
+/// which turning leaves unchanged.
 struct GrainMotion {
   bool stale = false;
   double body = 0.0;  ///< [m]

@@ -94,6 +94,8 @@ struct Scene {
   std::vector<Prim> prims;
   double colour_lo = 0.0, colour_hi = 1.0;  // range of the colour variable
   bool any_fixed = false;
+  /// Every drawn mobile grain is oblate: |cos theta| = 1 (axis vertical) is a grain lying flat.
+  bool all_oblate = false;
   double outline_px = 1.0;  // silhouette line width [pixels]
 };
 
@@ -198,6 +200,7 @@ Scene build_scene(const Grains& g, const PeriodicXY& box, const RenderSettings& 
 
   double radius_sum = 0.0;
   std::size_t n_drawn = 0;
+  bool any_mobile = false, all_oblate = true;
   sc.prims.reserve(g.size() + g.size() / 4);
   for (std::size_t i = 0; i < g.size(); ++i) {
     if (!drawn(g, i, s)) continue;
@@ -210,6 +213,10 @@ Scene build_scene(const Grains& g, const PeriodicXY& box, const RenderSettings& 
     const double hy = std::sqrt(a2 + k * u.y() * u.y());
     const bool is_fixed = g.fixed[i] != 0;
     sc.any_fixed = sc.any_fixed || is_fixed;
+    if (!is_fixed) {
+      any_mobile = true;
+      all_oblate = all_oblate && sh.is_oblate();
+    }
     Rgb albedo = grey;
     if (!is_fixed) {
       const double t = s.colour == ColourBy::Orientation
@@ -255,6 +262,7 @@ Scene build_scene(const Grains& g, const PeriodicXY& box, const RenderSettings& 
   const double r_px =
       n_drawn ? radius_sum / static_cast<double>(n_drawn) * sc.cam.pixels_per_metre : 10.0;
   sc.outline_px = std::clamp(0.1 * r_px, 0.3, 1.0);
+  sc.all_oblate = any_mobile && all_oblate;
   return sc;
 }
 
@@ -508,8 +516,10 @@ void draw_legend(const Canvas& cv, const Scene& sc, const RenderSettings& s) {
   cv.fill_rect(x0 + bw, top - 1, x0 + bw + 1, bot + 2, ink);
   const auto label = [&](double t) -> std::string {
     if (s.colour == ColourBy::Orientation) {
-      if (t == 0.0) return "0 flat";
-      if (t == 1.0) return "1 upright";
+      // The colour is |cos theta| of the symmetry axis: upright for a prolate grain, lying flat
+      // for an oblate one (docs/RENDER.md).
+      if (t == 0.0) return sc.all_oblate ? "0 on edge" : "0 flat";
+      if (t == 1.0) return sc.all_oblate ? "1 flat" : "1 upright";
       return "0.5";
     }
     return fmt::format("{:.3g}", sc.colour_lo + t * (sc.colour_hi - sc.colour_lo));

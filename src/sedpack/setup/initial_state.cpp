@@ -109,14 +109,16 @@ BaseLayerInfo add_base_layer(Grains& g, SequentialPlacer& placer, const Spheroid
     }
     failures = placed ? 0 : failures + 1;
   }
-  // 2. Close the holes: wherever an upright grain slightly narrower than a real one (radius
-  //    0.8 a) could still stand on the floor, a grain could slip through. Put one there, at the
-  //    lowest height where it fits (resting partly on its neighbours): a random orientation if
-  //    one fits, else upright.
-  const int nx = std::max(1, static_cast<int>(std::ceil(box.lx / (0.25 * shape.a))));
-  const int ny = std::max(1, static_cast<int>(std::ceil(box.ly / (0.25 * shape.a))));
+  // 2. Close the holes: wherever an upright probe slightly narrower than the grain's thinnest
+  //    section (radius 0.8 r, r the smallest semi-axis: a prolate grain standing up, an oblate
+  //    one on its edge) could still stand on the floor, a grain could slip through. Put one
+  //    there, at the lowest height where it fits (resting partly on its neighbours): a random
+  //    orientation if one fits, else upright.
+  const double r_in = shape.inscribed_radius();
+  const int nx = std::max(1, static_cast<int>(std::ceil(box.lx / (0.25 * r_in))));
+  const int ny = std::max(1, static_cast<int>(std::ceil(box.ly / (0.25 * r_in))));
   const Quat upright = Quat::Identity();
-  const Spheroid narrow{0.8 * shape.a, shape.b};
+  const Spheroid narrow{0.8 * r_in, shape.b};
   for (int ix = 0; ix < nx; ++ix) {
     for (int iy = 0; iy < ny; ++iy) {
       const double px = (ix + 0.5) * box.lx / nx, py = (iy + 0.5) * box.ly / ny;
@@ -145,7 +147,7 @@ void add_random_fill(Grains& g, SequentialPlacer& placer, std::int64_t count, co
         z_lo, z_hi));
   }
   const double fraction =
-      static_cast<double>(count) * shape.volume() / (box.lx * box.ly * (z_hi - z_lo + 2 * shape.b));
+      static_cast<double>(count) * shape.volume() / (box.lx * box.ly * (z_hi - z_lo + 2 * shape.bounding_radius()));
   // Random sequential addition of spheroids jams near a solid fraction of 0.3-0.38; refuse early.
   if (fraction > 0.3) {
     throw SetupError(fmt::format(
@@ -180,11 +182,12 @@ void validate_initial_state(const Grains& g, const Config& cfg, const std::strin
   for (std::size_t k = 0; k < g.size(); ++k) {
     const Spheroid& s = g.shape[k];
     const Vec3& x = g.x[k];
-    if (w < 4.0 * s.b) {
+    if (w < 4.0 * s.bounding_radius()) {
       throw SetupError(fmt::format(
-          "{}: long semi-axis b = {} m needs domain.width >= 4 b = {} m (a grain must not touch "
-          "its own periodic image), but domain.width = {} m",
-          where(k), s.b, 4.0 * s.b, w));
+          "{}: long semi-axis {} = {} m needs domain.width >= 4 {} = {} m (a grain must not "
+          "touch its own periodic image), but domain.width = {} m",
+          where(k), s.is_oblate() ? "a" : "b", s.bounding_radius(), s.is_oblate() ? "a" : "b",
+          4.0 * s.bounding_radius(), w));
     }
     if (std::abs(x.x()) > kMaxLateralWidths * w || std::abs(x.y()) > kMaxLateralWidths * w) {
       throw SetupError(
@@ -194,27 +197,28 @@ void validate_initial_state(const Grains& g, const Config& cfg, const std::strin
     }
     // A mobile centre below the floor would be pushed up through it; a fixed grain may sit
     // partly buried (a rough floor of spheres), down to its own length.
-    const double z_min = g.fixed[k] ? -s.b : 0.0;
+    const double z_min = g.fixed[k] ? -s.bounding_radius() : 0.0;
     if (x.z() < z_min || x.z() > kMaxColumns * column) {
       throw SetupError(
           fmt::format("{}: z = {} m lies outside [{}, {:g} x {} m] (the floor is at z = "
-                      "0, a fixed grain may reach b below it; the column is "
+                      "0, a fixed grain may reach its long semi-axis below it; the column is "
                       "max(domain.height, fluid.column_height)): is the file in metres?",
                       where(k), x.z(), z_min, kMaxColumns, column));
     }
     // A grain approaching another head-on at speed v overlaps it by v sqrt(m* / k_n), m* <= m / 2;
     // above the minor semi-axis the two pass through each other. Spin counts by its tip speed.
-    const double v_max = s.a / std::sqrt(0.5 * g.mass[k] / k_n);
-    const double v = g.v[k].norm(), tip = g.w[k].norm() * s.b;
+    const double v_max = s.inscribed_radius() / std::sqrt(0.5 * g.mass[k] / k_n);
+    const double v = g.v[k].norm(), tip = g.w[k].norm() * s.bounding_radius();
     if (!(v <= v_max) || !(tip <= v_max)) {
-      throw SetupError(
-          fmt::format("{}: speed |v| = {:.4g} m/s, tip speed |w| b = {:.4g} m/s: above "
-                      "{:.4g} m/s a head-on contact would overlap by more than the "
-                      "minor semi-axis a = {} m (contact.normal_stiffness = {} N/m)",
-                      where(k), v, tip, v_max, s.a, k_n));
+      throw SetupError(fmt::format(
+          "{}: speed |v| = {:.4g} m/s, tip speed |w| {} = {:.4g} m/s: above "
+          "{:.4g} m/s a head-on contact would overlap by more than the "
+          "minor semi-axis {} = {} m (contact.normal_stiffness = {} N/m)",
+          where(k), v, s.is_oblate() ? "a" : "b", tip, v_max, s.is_oblate() ? "b" : "a",
+          s.inscribed_radius(), k_n));
     }
-    z_lo = std::min(z_lo, x.z() - s.b);
-    z_hi = std::max(z_hi, x.z() + s.b);
+    z_lo = std::min(z_lo, x.z() - s.bounding_radius());
+    z_hi = std::max(z_hi, x.z() + s.bounding_radius());
   }
   if ((z_hi - z_lo) / cfg.analysis.profile_bin > 1e6) {
     throw SetupError(
@@ -276,8 +280,8 @@ Grains make_initial_state(const Config& cfg) {
   if (cfg.domain.base == BaseKind::RandomLayer) {
     base_top = add_base_layer(g, placer, shape, cfg.particles.density, box, rng).top;
   }
-  const double z_lo = base_top + shape.b;
-  const double z_hi = cfg.domain.height - shape.b;
+  const double z_lo = base_top + shape.bounding_radius();
+  const double z_hi = cfg.domain.height - shape.bounding_radius();
   const std::size_t n_base = g.size();
   add_random_fill(g, placer, cfg.particles.count, shape, cfg.particles.density, box, z_lo, z_hi,
                   rng);
