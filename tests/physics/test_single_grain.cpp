@@ -79,6 +79,24 @@ TEST(TerminalVelocity, SpheroidBroadsideKeepsOrientationAndMatchesBalance) {
   EXPECT_LT(expect, terminal_speed(s, 2700, 1000, 1.0, 9.81, kPi * s.a * s.a));
 }
 
+TEST(TerminalVelocity, OblateGrainFlatAndOnEdgeMatchesBalance) {
+  // A lens (alpha = 2) falling flat (axis vertical: projected area pi a^2, the largest) and on its
+  // edge (axis horizontal: pi a b), each against the Holzer-Sommerfeld balance with the oblate
+  // surface area in the sphericity.
+  const Spheroid s = paper_grain(2.0);
+  ASSERT_TRUE(s.is_oblate());
+  const double flat = terminal_speed(s, 2700, 1000, 1.0, 9.81, kPi * s.a * s.a);
+  const double edge = terminal_speed(s, 2700, 1000, 1.0, 9.81, kPi * s.a * s.b);
+  const auto [vz_flat, drift_flat] = settle_one(s, Vec3::UnitZ(), 1.0);
+  const auto [vz_edge, drift_edge] = settle_one(s, Vec3::UnitX(), 1.0);
+  EXPECT_NEAR(-vz_flat, flat, 0.005 * flat);
+  EXPECT_NEAR(-vz_edge, edge, 0.005 * edge);
+  EXPECT_LT(drift_flat, 1e-9);
+  EXPECT_LT(drift_edge, 1e-9);
+  // Flat falls slower than on edge (larger projected area), the reverse of a prolate grain.
+  EXPECT_LT(flat, edge);
+}
+
 TEST(TerminalVelocity, InviscidLimitIsFiniteNewtonDrag) {
   // eta -> 0: only the Newton term of C_D remains; the speed must be finite and large.
   const Spheroid s = paper_grain(1.0);
@@ -231,6 +249,60 @@ TEST(Restitution, HeadOnSpherePairMatchesClampedLinearModel) {
   EXPECT_NEAR(out, expect, 0.01 * expect);
   // Momentum is conserved exactly by the pair force.
   EXPECT_NEAR((e.grains().v[0] + e.grains().v[1]).norm(), 0.0, 1e-15);
+}
+
+namespace {
+
+/// Realised restitution of a head-on pair of the paper's dry spheres at `steps` per collision,
+/// starting 20 um apart plus `phase` (in [0, 1)) of the distance they close in one step.
+double head_on_restitution(int steps, double phase) {
+  Config c = isolated_config();
+  c.run.steps_per_collision = steps;
+  const Spheroid s = paper_grain(1.0);
+  const double v0 = 0.1;
+  Grains probe;
+  probe.add(0, s, c.particles.density, Vec3::Zero(), Quat::Identity(), false);
+  const double gap = 2e-5 + phase * 2.0 * v0 * auto_dt(probe, c);
+  Grains g;
+  g.add(0, s, c.particles.density, Vec3(0.1 - s.a - 0.5 * gap, 0.1, 0.3), Quat::Identity(), false);
+  g.add(1, s, c.particles.density, Vec3(0.1 + s.a + 0.5 * gap, 0.1, 0.3), Quat::Identity(), false);
+  g.v[0] = Vec3(v0, 0, 0);
+  g.v[1] = Vec3(-v0, 0, 0);
+  auto e = make_quiescent_engine(c, g, auto_dt(g, c));
+  for (int k = 0; k < 100 * steps; ++k) e.step();
+  return (e.grains().v[1] - e.grains().v[0]).x() / (2 * v0);
+}
+
+}  // namespace
+
+// At the default step (t_c / 20) a single collision's realised restitution depends on where in a
+// step the contact begins and ends (the dashpot sees half-step velocities, docs/PHYSICS.md
+// section 8): over 32 start phases spread evenly over one step it scatters by a few per cent
+// about the clamped model, and its mean over the phases, what a bed of many collisions sees, is
+// within 1 % of the model. The scatter is first order in the step: at t_c / 40 it is about half.
+TEST(Restitution, DefaultStepMatchesTheClampedModelOnAverageOverContactPhases) {
+  const Spheroid s = paper_grain(1.0);
+  Config c = isolated_config();
+  const double m_star = 0.5 * c.particles.density * s.volume();
+  const double model = clamped_restitution(m_star, c.contact.normal_stiffness, 0.5);
+  constexpr int kPhases = 32;
+  double worst20 = 0.0, worst40 = 0.0, sum20 = 0.0, sum40 = 0.0;
+  for (int k = 0; k < kPhases; ++k) {
+    const double phase = (k + 0.5) / kPhases;
+    const double e20 = head_on_restitution(20, phase), e40 = head_on_restitution(40, phase);
+    worst20 = std::max(worst20, std::fabs(e20 - model));
+    worst40 = std::max(worst40, std::fabs(e40 - model));
+    sum20 += e20;
+    sum40 += e40;
+  }
+  const double mean20 = sum20 / kPhases, mean40 = sum40 / kPhases;
+  std::printf("[ info ] restitution: mean %.4f (t_c/20), %.4f (t_c/40), model %.4f; largest "
+              "single-collision error %.2f %% (t_c/20), %.2f %% (t_c/40)\n",
+              mean20, mean40, model, 100 * worst20 / model, 100 * worst40 / model);
+  EXPECT_LT(std::fabs(mean20 - model), 0.01 * model);
+  EXPECT_LT(std::fabs(mean40 - model), 0.01 * model);
+  EXPECT_LT(worst20, 0.05 * model);
+  EXPECT_LT(worst40, 0.6 * worst20);
 }
 
 TEST(Restitution, SphereOnFloorMatchesClampedLinearModel) {
