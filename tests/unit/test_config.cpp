@@ -41,6 +41,16 @@ void expect_identical(const Config& x, const Config& y) {
   EXPECT_BITS(x.particles.aspect_ratio, y.particles.aspect_ratio);
   EXPECT_BITS(x.particles.density, y.particles.density);
   EXPECT_EQ(x.particles.initial, y.particles.initial);
+  EXPECT_EQ(x.particles.size_distribution, y.particles.size_distribution);
+  EXPECT_BITS(x.particles.size_spread, y.particles.size_spread);
+  ASSERT_EQ(x.particles.sizes.size(), y.particles.sizes.size());
+  for (std::size_t k = 0; k < x.particles.sizes.size(); ++k) {
+    EXPECT_BITS(x.particles.sizes[k], y.particles.sizes[k]);
+  }
+  ASSERT_EQ(x.particles.size_fractions.size(), y.particles.size_fractions.size());
+  for (std::size_t k = 0; k < x.particles.size_fractions.size(); ++k) {
+    EXPECT_BITS(x.particles.size_fractions[k], y.particles.size_fractions[k]);
+  }
   EXPECT_BITS(x.contact.normal_stiffness, y.contact.normal_stiffness);
   EXPECT_BITS(x.contact.restitution, y.contact.restitution);
   EXPECT_BITS(x.contact.friction, y.contact.friction);
@@ -382,6 +392,9 @@ TEST(Config, TomlRoundTripIsExact) {
   c.particles.aspect_ratio = 2.0 / 3.0;
   c.particles.density = 2700.0;  // integral: must still be written as a float
   c.particles.initial = csv.string();
+  c.particles.size_distribution = SizeDistribution::Discrete;
+  c.particles.sizes = {0.8, 1.0 + 1.0 / 3.0};
+  c.particles.size_fractions = {0.1 + 0.2, 0.7};  // 0.30000000000000004: adds up to 1 within 1e-6
   c.contact.normal_stiffness = 1e20;
   c.contact.restitution = std::nextafter(1.0, 0.0);
   c.contact.friction = -0.0;  // >= 0 and its sign must survive
@@ -425,6 +438,45 @@ TEST(Config, TomlRoundTripIsExact) {
 
   // The defaults ("auto" step, no slab) round-trip as well.
   expect_identical(parse_config(config_to_toml(Config{}), "d.toml", {}), Config{});
+}
+
+// The size-distribution keys are checked together, each message naming the keys at fault.
+TEST(Config, SizeDistributionKeysAreCheckedTogether) {
+  const std::string p = "[particles]\n";
+  EXPECT_EQ(error_of(p + "size_spread = 0.2\n"),
+            "t.toml: particles.size_spread = 0.2 has no effect with particles.size_distribution = "
+            "\"monodisperse\" (it is for \"lognormal\" and \"uniform\")");
+  EXPECT_NE(
+      error_of(p + "size_distribution = \"uniform\"\nsize_spread = 1\n").find("s must be below 1"),
+      std::string::npos);
+  EXPECT_NE(error_of(p + "size_distribution = \"lognormal\"\nsizes = [1.0]\n")
+                .find("particles.sizes and particles.size_fractions have no effect"),
+            std::string::npos);
+  EXPECT_NE(error_of(p + "size_distribution = \"discrete\"\nsizes = [1.0, 2.0]\n"
+                         "size_fractions = [1.0]\n")
+                .find("of the same, non-zero length (got 2 and 1)"),
+            std::string::npos);
+  EXPECT_NE(error_of(p + "size_distribution = \"discrete\"\nsizes = [1.0, 2.0]\n"
+                         "size_fractions = [0.5, 0.6]\n")
+                .find("add up to 1.1, not 1"),
+            std::string::npos);
+  EXPECT_EQ(error_of(p + "sizes = [1.0, -2.0]\n"),
+            "t.toml:2: particles.sizes[1] = -2 is out of range (0, 10]");
+  EXPECT_EQ(error_of(p + "size_distribution = \"gaussian\"\n"),
+            "t.toml:2: particles.size_distribution = \"gaussian\" is not allowed; it must be one "
+            "of \"monodisperse\" | \"lognormal\" | \"uniform\" | \"discrete\"");
+  // The largest grain sets the periodic width: 4 b of a grain twice the reference radius.
+  const std::string wide = "[domain]\nwidth = 0.02\n[particles]\naspect_ratio = 1\n";
+  EXPECT_EQ(error_of(wide), "");
+  EXPECT_NE(error_of(wide + "size_distribution = \"discrete\"\nsizes = [1.0, 3.0]\n"
+                            "size_fractions = [0.5, 0.5]\n")
+                .find("domain.width = 0.02 is too small: it must be at least 2 * (2 * b) = 0.024"),
+            std::string::npos);
+  // A valid discrete mixture parses.
+  const Config c = parse_config(p + "size_distribution = \"discrete\"\nsizes = [0.8, 1.25]\n"
+                                    "size_fractions = [0.5, 0.5]\n",
+                                "t.toml", fs::temp_directory_path());
+  EXPECT_EQ(c.particles.sizes, (std::vector<double>{0.8, 1.25}));
 }
 
 TEST(Config, RelativeCsvPathIsResolvedAgainstConfigDirectory) {

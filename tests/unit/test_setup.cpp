@@ -6,6 +6,7 @@
 
 #include "sedpack/contact/perram_wertheim.hpp"
 #include "sedpack/setup/initial_state.hpp"
+#include "sedpack/setup/size_distribution.hpp"
 
 using namespace sedpack;
 
@@ -15,7 +16,7 @@ bool any_overlap(const Grains& g, const PeriodicXY& box) {
   for (std::size_t i = 0; i < g.size(); ++i) {
     for (std::size_t j = i + 1; j < g.size(); ++j) {
       const Vec3 d = box.minimum_image(g.x[j] - g.x[i]);
-      if (d.norm() >= g.shape[i].b + g.shape[j].b) continue;
+      if (d.norm() >= g.shape[i].bounding_radius() + g.shape[j].bounding_radius()) continue;
       const OrientedSpheroid A(g.shape[i], g.x[i], long_axis(g.q[i]));
       const OrientedSpheroid B(g.shape[j], g.x[i] + d, long_axis(g.q[j]));
       if (perram_wertheim(A, B).touching) return true;
@@ -97,6 +98,115 @@ TEST(RandomFill, NonOverlappingInsideTheColumnAndReproducibleFromTheSeed) {
     EXPECT_EQ(a.v[k], Vec3::Zero());
   }
   EXPECT_EQ(mobile, 200);
+}
+
+// Size factors: lognormal (ln f normal with sigma, truncated at 3 sigma: its standard deviation
+// is sigma * 0.9866), uniform (mean 1, variance s^2 / 3, inside [1 - s, 1 + s]), discrete (number
+// fractions) against 4 standard errors of 10^5 draws; monodisperse draws nothing.
+TEST(SizeDistribution, FactorsHaveTheRequestedDistribution) {
+  constexpr int n = 100000;
+  ParticleParams p;
+  {
+    Rng rng(3);
+    const auto before = rng.state();
+    const std::vector<double> f = draw_size_factors(p, n, rng);
+    EXPECT_EQ(rng.state(), before);
+    EXPECT_EQ(f, std::vector<double>(n, 1.0));
+  }
+  const auto moments = [](const std::vector<double>& v, bool log) {
+    double s = 0, s2 = 0;
+    for (const double x : v) {
+      const double y = log ? std::log(x) : x;
+      s += y;
+      s2 += y * y;
+    }
+    const double m = s / static_cast<double>(v.size());
+    return std::pair<double, double>{m, std::sqrt(s2 / static_cast<double>(v.size()) - m * m)};
+  };
+  {
+    p.size_distribution = SizeDistribution::Lognormal;
+    p.size_spread = 0.25;
+    Rng rng(4);
+    const std::vector<double> f = draw_size_factors(p, n, rng);
+    const auto [m, sd] = moments(f, true);
+    const double expect_sd = 0.25 * 0.98657;  // sqrt(1 - 6 phi(3) / (2 Phi(3) - 1))
+    EXPECT_NEAR(m, 0.0, 4.0 * expect_sd / std::sqrt(n));
+    EXPECT_NEAR(sd, expect_sd, 4.0 * expect_sd / std::sqrt(2.0 * n));
+    const SizeRange r = size_range(p);
+    for (const double x : f) {
+      ASSERT_GE(x, r.lo);
+      ASSERT_LE(x, r.hi);
+    }
+    EXPECT_NEAR(r.hi, std::exp(0.75), 1e-15);
+  }
+  {
+    p.size_distribution = SizeDistribution::Uniform;
+    p.size_spread = 0.3;
+    Rng rng(5);
+    const std::vector<double> f = draw_size_factors(p, n, rng);
+    const auto [m, sd] = moments(f, false);
+    const double expect_sd = 0.3 / std::sqrt(3.0);
+    EXPECT_NEAR(m, 1.0, 4.0 * expect_sd / std::sqrt(n));
+    EXPECT_NEAR(sd, expect_sd, 4.0 * 0.3 * 0.3 / std::sqrt(45.0 * n) / expect_sd);
+    EXPECT_GE(*std::min_element(f.begin(), f.end()), 0.7);
+    EXPECT_LT(*std::max_element(f.begin(), f.end()), 1.3);
+  }
+  {
+    p.size_distribution = SizeDistribution::Discrete;
+    p.size_spread = 0.0;
+    p.sizes = {0.5, 1.0, 2.0};
+    p.size_fractions = {0.2, 0.5, 0.3};
+    Rng rng(6);
+    const std::vector<double> f = draw_size_factors(p, n, rng);
+    for (std::size_t k = 0; k < 3; ++k) {
+      const double share = static_cast<double>(std::count(f.begin(), f.end(), p.sizes[k])) / n;
+      const double fr = p.size_fractions[k];
+      EXPECT_NEAR(share, fr, 4.0 * std::sqrt(fr * (1.0 - fr) / n)) << "size " << p.sizes[k];
+    }
+    EXPECT_EQ(size_range(p).lo, 0.5);
+    EXPECT_EQ(size_range(p).hi, 2.0);
+  }
+}
+
+// A lognormal fill: every mobile grain has the reference aspect ratio and a radius inside the
+// distribution's range, their ln-radii spread as requested, no two overlap, every centre keeps
+// the largest grain inside the column, and the base layer is of reference-size grains.
+TEST(RandomFill, LognormalFillHasItsSizesAndNoOverlaps) {
+  Config c;
+  c.domain.width = 0.03;
+  c.domain.height = 0.12;
+  c.particles.count = 300;
+  c.particles.aspect_ratio = 0.6;
+  c.particles.size_distribution = SizeDistribution::Lognormal;
+  c.particles.size_spread = 0.2;
+  const Grains g = make_initial_state(c);
+  const PeriodicXY box{0.03, 0.03};
+  EXPECT_FALSE(any_overlap(g, box));
+  const SizeRange r = size_range(c.particles);
+  const Spheroid largest = largest_grain(c.particles);
+  double s = 0, s2 = 0;
+  int mobile = 0, base = 0;
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const double rv = g.shape[k].equivalent_radius();
+    EXPECT_NEAR(g.shape[k].aspect_ratio(), 0.6, 1e-14);
+    if (g.fixed[k]) {
+      ++base;
+      EXPECT_NEAR(rv, 2e-3, 1e-15);
+      continue;
+    }
+    ++mobile;
+    EXPECT_GE(rv, 2e-3 * r.lo * (1 - 1e-12));
+    EXPECT_LE(rv, 2e-3 * r.hi * (1 + 1e-12));
+    EXPECT_LE(g.x[k].z(), c.domain.height - largest.bounding_radius());
+    const double l = std::log(rv / 2e-3);
+    s += l;
+    s2 += l * l;
+  }
+  EXPECT_EQ(mobile, 300);
+  EXPECT_GT(base, 0);
+  const double m = s / mobile, sd = std::sqrt(s2 / mobile - m * m);
+  EXPECT_NEAR(m, 0.0, 4.0 * 0.2 / std::sqrt(mobile));
+  EXPECT_NEAR(sd, 0.2 * 0.98657, 0.03);
 }
 
 TEST(RandomFill, FillIsNumberedBottomUpAfterTheBaseLayerWhichKeepsItsOrder) {

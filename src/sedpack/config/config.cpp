@@ -24,6 +24,7 @@
 
 #include "sedpack/fluid/stokes.hpp"
 #include "sedpack/geometry/spheroid.hpp"
+#include "sedpack/setup/size_distribution.hpp"
 
 namespace sedpack {
 namespace {
@@ -70,6 +71,10 @@ constexpr Interval kNonNegative{0.0, true, kInf, false};
 constexpr Interval kUnitOpenClosed{0.0, false, 1.0, true};
 /// particles.aspect_ratio: prolate below 1, oblate above, the contact solver tested over it.
 constexpr Interval kAspectRatio{0.0, false, 5.0, true};
+/// particles.size_spread: sigma of ln r (lognormal) or the relative half-width (uniform, < 1).
+constexpr Interval kSizeSpread{0.0, true, 1.0, true};
+/// particles.sizes: factors of particles.equivalent_radius.
+constexpr Interval kSizeFactor{0.0, false, 10.0, true};
 
 std::string bound_text(double v) {
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
@@ -200,6 +205,32 @@ std::string_view top_name(FluidTop t) {
 std::string_view voidage_name(Voidage v) {
   return v == Voidage::DiFelice ? "di_felice" : "none";
 }
+std::string_view size_distribution_name(SizeDistribution d) {
+  switch (d) {
+    case SizeDistribution::Lognormal:
+      return "lognormal";
+    case SizeDistribution::Uniform:
+      return "uniform";
+    case SizeDistribution::Discrete:
+      return "discrete";
+    case SizeDistribution::Monodisperse:
+      break;
+  }
+  return "monodisperse";
+}
+
+// An array of numbers (empty: none), each in `range`; elements are named key[i] in messages.
+std::vector<double> read_number_list(const toml::node& n, const std::string& key, const Site& site,
+                                     const Interval& range) {
+  const auto* arr = n.as_array();
+  if (arr == nullptr)
+    fail(site, fmt::format("{} must be an array of numbers, got {}", key, describe(n)));
+  std::vector<double> out;
+  for (std::size_t k = 0; k < arr->size(); ++k) {
+    out.push_back(read_number(*arr->get(k), fmt::format("{}[{}]", key, k), site, range, ""));
+  }
+  return out;
+}
 
 // ----------------------------------------------------------------------------------------------
 // The keys
@@ -254,6 +285,19 @@ void apply_key(Config& c, const std::string& key, const toml::node& n, const Sit
     c.particles.density = read_number(n, key, site, kPositive, "kg/m^3");
   } else if (key == "particles.initial") {
     c.particles.initial = resolve_initial(n, key, site);
+  } else if (key == "particles.size_distribution") {
+    c.particles.size_distribution =
+        read_choice<SizeDistribution>(n, key, site,
+                                      {{"monodisperse", SizeDistribution::Monodisperse},
+                                       {"lognormal", SizeDistribution::Lognormal},
+                                       {"uniform", SizeDistribution::Uniform},
+                                       {"discrete", SizeDistribution::Discrete}});
+  } else if (key == "particles.size_spread") {
+    c.particles.size_spread = read_number(n, key, site, kSizeSpread, "");
+  } else if (key == "particles.sizes") {
+    c.particles.sizes = read_number_list(n, key, site, kSizeFactor);
+  } else if (key == "particles.size_fractions") {
+    c.particles.size_fractions = read_number_list(n, key, site, kUnitOpenClosed);
     // [contact]
   } else if (key == "contact.normal_stiffness") {
     c.contact.normal_stiffness = read_number(n, key, site, kPositive, "N/m");
@@ -659,14 +703,58 @@ void plausibility_check(const Config& c, const Spheroid& shape, const Site& site
   }
 }
 
+void check_size_distribution(const ParticleParams& p, const Site& site) {
+  const std::string_view name = size_distribution_name(p.size_distribution);
+  const bool discrete = p.size_distribution == SizeDistribution::Discrete;
+  const bool spread = p.size_distribution == SizeDistribution::Lognormal ||
+                      p.size_distribution == SizeDistribution::Uniform;
+  if (!spread && p.size_spread != 0.0) {
+    fail(site, fmt::format("particles.size_spread = {} has no effect with "
+                           "particles.size_distribution = \"{}\" (it is for \"lognormal\" and "
+                           "\"uniform\")",
+                           p.size_spread, name));
+  }
+  if (p.size_distribution == SizeDistribution::Uniform && !(p.size_spread < 1.0)) {
+    fail(site, fmt::format("particles.size_spread = {} is not allowed with "
+                           "particles.size_distribution = \"uniform\": radii run over [1 - s, "
+                           "1 + s] times particles.equivalent_radius, so s must be below 1",
+                           p.size_spread));
+  }
+  if (!discrete && (!p.sizes.empty() || !p.size_fractions.empty())) {
+    fail(site, fmt::format("particles.sizes and particles.size_fractions have no effect with "
+                           "particles.size_distribution = \"{}\" (they are for \"discrete\")",
+                           name));
+  }
+  if (discrete) {
+    if (p.sizes.empty() || p.sizes.size() != p.size_fractions.size()) {
+      fail(site, fmt::format("particles.size_distribution = \"discrete\" needs particles.sizes "
+                             "and particles.size_fractions of the same, non-zero length (got {} "
+                             "and {})",
+                             p.sizes.size(), p.size_fractions.size()));
+    }
+    double sum = 0.0;
+    for (const double f : p.size_fractions) sum += f;
+    if (!(std::fabs(sum - 1.0) <= 1e-6)) {
+      fail(site, fmt::format("particles.size_fractions add up to {}, not 1 (they are number "
+                             "fractions)",
+                             sum));
+    }
+  }
+}
+
 void cross_check(const Config& c, const Site& site) {
-  const Spheroid shape =
-      Spheroid::from_equivalent_radius(c.particles.equivalent_radius, c.particles.aspect_ratio);
+  check_size_distribution(c.particles, site);
+  // The largest grain the fill can hold (the reference grain when monodisperse): it sets the
+  // periodic width, the fill height and the contact plausibility checks below.
+  const Spheroid shape = largest_grain(c.particles);
   // The long semi-axis: b = r_v alpha^(-2/3) for a prolate grain, a = r_v alpha^(1/3) for an
   // oblate one.
   const double b = shape.bounding_radius();
   const char* b_name = shape.is_oblate() ? "a" : "b";
-  const char* b_formula = shape.is_oblate() ? "alpha^(1/3)" : "alpha^(-2/3)";
+  // r_v, or the largest factor times r_v for a size distribution (its largest grain).
+  const double f_max = size_range(c.particles).hi;
+  const std::string b_formula = fmt::format("{}{}", f_max == 1.0 ? "" : fmt::format("{} * ", f_max),
+                                            shape.is_oblate() ? "alpha^(1/3)" : "alpha^(-2/3)");
   // With periodic x and y a grain of long semi-axis b reaches 2b across; two copies of one grain
   // a width w apart cannot touch when w >= 2 * (2b). The neighbour search also assumes it.
   if (c.domain.width < 4.0 * b) {
@@ -775,6 +863,10 @@ const std::vector<std::string>& config_keys() {
       "particles.aspect_ratio",
       "particles.density",
       "particles.initial",
+      "particles.size_distribution",
+      "particles.size_spread",
+      "particles.sizes",
+      "particles.size_fractions",
       "contact.normal_stiffness",
       "contact.restitution",
       "contact.friction",
@@ -920,7 +1012,11 @@ nlohmann::json config_to_json(const Config& c) {
                     {"equivalent_radius", c.particles.equivalent_radius},
                     {"aspect_ratio", c.particles.aspect_ratio},
                     {"density", c.particles.density},
-                    {"initial", c.particles.initial}};
+                    {"initial", c.particles.initial},
+                    {"size_distribution", size_distribution_name(c.particles.size_distribution)},
+                    {"size_spread", c.particles.size_spread},
+                    {"sizes", c.particles.sizes},
+                    {"size_fractions", c.particles.size_fractions}};
   j["contact"] = {{"normal_stiffness", c.contact.normal_stiffness},
                   {"restitution", c.contact.restitution},
                   {"friction", c.contact.friction},
@@ -993,6 +1089,15 @@ std::string config_to_toml(const Config& c) {
   line("aspect_ratio", num(c.particles.aspect_ratio));
   line("density", num(c.particles.density));
   line("initial", toml_string(c.particles.initial));
+  line("size_distribution", toml_string(size_distribution_name(c.particles.size_distribution)));
+  line("size_spread", num(c.particles.size_spread));
+  const auto list = [&num](const std::vector<double>& v) {
+    std::string s = "[";
+    for (std::size_t k = 0; k < v.size(); ++k) s += (k ? ", " : "") + num(v[k]);
+    return s + "]";
+  };
+  line("sizes", list(c.particles.sizes));
+  line("size_fractions", list(c.particles.size_fractions));
   t += "\n[contact]\n";
   line("normal_stiffness", num(c.contact.normal_stiffness));
   line("restitution", num(c.contact.restitution));

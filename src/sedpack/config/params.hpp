@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace sedpack {
 
@@ -15,6 +16,7 @@ enum class FluidModel { Quiescent, Stokes };
 enum class DragArea { Projected, Equivalent };
 enum class FluidTop { Lid, Open };
 enum class Voidage { None, DiFelice };
+enum class SizeDistribution { Monodisperse, Lognormal, Uniform, Discrete };
 
 struct DomainParams {
   double width = 0.1;   ///< [m] periodic width and depth of the box (x and y)  `domain.width`
@@ -26,9 +28,17 @@ struct ParticleParams {
   std::int64_t count = 9000;  ///< number of mobile grains            `particles.count`
   double equivalent_radius =
       2e-3;  ///< [m] radius of the equal-volume sphere `particles.equivalent_radius`
-  double aspect_ratio = 0.6;       ///< a/b in (0, 1]                       `particles.aspect_ratio`
+  double aspect_ratio = 0.6;       ///< a/b in (0, 5]                       `particles.aspect_ratio`
   double density = 2700.0;         ///< [kg/m^3]                            `particles.density`
   std::string initial = "random";  ///< "random" or a CSV path             `particles.initial`
+  /// Equivalent radii of a random fill: equivalent_radius times a factor drawn per grain
+  /// (setup/size_distribution.hpp). `particles.size_distribution`
+  SizeDistribution size_distribution = SizeDistribution::Monodisperse;
+  /// [-] lognormal: sigma of ln(factor); uniform: half-width s, factor in [1 - s, 1 + s]
+  double size_spread = 0.0;   ///<                                          `particles.size_spread`
+  std::vector<double> sizes;  ///< [-] discrete: the factors    `particles.sizes`
+  std::vector<double>
+      size_fractions;  ///< [-] discrete: number fractions `particles.size_fractions`
 };
 
 struct ContactParams {

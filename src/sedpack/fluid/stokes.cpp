@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "sedpack/geometry/spheroid.hpp"
+#include "sedpack/setup/size_distribution.hpp"
 
 namespace sedpack {
 
@@ -23,9 +24,10 @@ int wrap_index(std::int64_t i, int n) {
 }  // namespace
 
 std::string resolve_stokes_grid(const Config& cfg, StokesGrid& grid) {
-  const Spheroid shape =
-      Spheroid::from_equivalent_radius(cfg.particles.equivalent_radius, cfg.particles.aspect_ratio);
-  const double length = 2.0 * shape.b;
+  // The largest grain a random fill can hold (the reference grain when monodisperse), and its
+  // length (the longest semi-axis, twice).
+  const Spheroid shape = largest_grain(cfg.particles);
+  const double length = 2.0 * shape.bounding_radius();
   const double dv = 2.0 * shape.equivalent_radius();
   const double w = cfg.domain.width;
   double h = cfg.fluid.cell_size;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <functional>
 #include <limits>
 #include <numeric>
 
@@ -12,6 +13,7 @@
 #include "sedpack/contact/perram_wertheim.hpp"
 #include "sedpack/io/lammps_data.hpp"
 #include "sedpack/io/particles_csv.hpp"
+#include "sedpack/setup/size_distribution.hpp"
 
 namespace sedpack {
 
@@ -139,6 +141,14 @@ BaseLayerInfo add_base_layer(Grains& g, SequentialPlacer& placer, const Spheroid
 
 void add_random_fill(Grains& g, SequentialPlacer& placer, std::int64_t count, const Spheroid& shape,
                      double density, const PeriodicXY& box, double z_lo, double z_hi, Rng& rng) {
+  if (count <= 0) return;
+  add_random_fill(g, placer, std::vector<Spheroid>(static_cast<std::size_t>(count), shape), density,
+                  box, z_lo, z_hi, rng);
+}
+
+void add_random_fill(Grains& g, SequentialPlacer& placer, const std::vector<Spheroid>& shapes,
+                     double density, const PeriodicXY& box, double z_lo, double z_hi, Rng& rng) {
+  const auto count = static_cast<std::int64_t>(shapes.size());
   if (count == 0) return;
   if (!(z_hi > z_lo)) {
     throw SetupError(fmt::format(
@@ -146,8 +156,12 @@ void add_random_fill(Grains& g, SequentialPlacer& placer, std::int64_t count, co
         "domain.height",
         z_lo, z_hi));
   }
-  const double fraction =
-      static_cast<double>(count) * shape.volume() / (box.lx * box.ly * (z_hi - z_lo + 2 * shape.bounding_radius()));
+  double volume = 0.0, reach = 0.0;
+  for (const Spheroid& s : shapes) {
+    volume += s.volume();
+    reach = std::max(reach, s.bounding_radius());
+  }
+  const double fraction = volume / (box.lx * box.ly * (z_hi - z_lo + 2 * reach));
   // Random sequential addition of spheroids jams near a solid fraction of 0.3-0.38; refuse early.
   if (fraction > 0.3) {
     throw SetupError(fmt::format(
@@ -162,7 +176,10 @@ void add_random_fill(Grains& g, SequentialPlacer& placer, std::int64_t count, co
     for (; attempt < kAttemptsPerGrain; ++attempt) {
       const Quat q = rng.rotation();
       const Vec3 pos(rng.uniform(0.0, box.lx), rng.uniform(0.0, box.ly), rng.uniform(z_lo, z_hi));
-      if (placer.try_add(static_cast<std::int64_t>(g.size()), shape, density, pos, q, false)) break;
+      if (placer.try_add(static_cast<std::int64_t>(g.size()), shapes[static_cast<std::size_t>(n)],
+                         density, pos, q, false)) {
+        break;
+      }
     }
     if (attempt == kAttemptsPerGrain) {
       throw SetupError(fmt::format(
@@ -210,12 +227,12 @@ void validate_initial_state(const Grains& g, const Config& cfg, const std::strin
     const double v_max = s.inscribed_radius() / std::sqrt(0.5 * g.mass[k] / k_n);
     const double v = g.v[k].norm(), tip = g.w[k].norm() * s.bounding_radius();
     if (!(v <= v_max) || !(tip <= v_max)) {
-      throw SetupError(fmt::format(
-          "{}: speed |v| = {:.4g} m/s, tip speed |w| {} = {:.4g} m/s: above "
-          "{:.4g} m/s a head-on contact would overlap by more than the "
-          "minor semi-axis {} = {} m (contact.normal_stiffness = {} N/m)",
-          where(k), v, s.is_oblate() ? "a" : "b", tip, v_max, s.is_oblate() ? "b" : "a",
-          s.inscribed_radius(), k_n));
+      throw SetupError(
+          fmt::format("{}: speed |v| = {:.4g} m/s, tip speed |w| {} = {:.4g} m/s: above "
+                      "{:.4g} m/s a head-on contact would overlap by more than the "
+                      "minor semi-axis {} = {} m (contact.normal_stiffness = {} N/m)",
+                      where(k), v, s.is_oblate() ? "a" : "b", tip, v_max, s.is_oblate() ? "b" : "a",
+                      s.inscribed_radius(), k_n));
     }
     z_lo = std::min(z_lo, x.z() - s.bounding_radius());
     z_hi = std::max(z_hi, x.z() + s.bounding_radius());
@@ -271,20 +288,32 @@ Grains make_initial_state(const Config& cfg) {
     g.sync_angmom_from_w();
     return g;
   }
+  // The base layer is of reference-size grains (particles.equivalent_radius); the fill's grains
+  // follow particles.size_distribution, largest placed first (docs/CONFIG.md).
   const Spheroid shape =
       Spheroid::from_equivalent_radius(cfg.particles.equivalent_radius, cfg.particles.aspect_ratio);
+  const Spheroid largest = largest_grain(cfg.particles);
   Rng rng(cfg.run.seed);
   Grains g;
-  SequentialPlacer placer(g, box, shape.bounding_radius());
+  SequentialPlacer placer(g, box, std::max(shape.bounding_radius(), largest.bounding_radius()));
   double base_top = 0.0;
   if (cfg.domain.base == BaseKind::RandomLayer) {
     base_top = add_base_layer(g, placer, shape, cfg.particles.density, box, rng).top;
   }
-  const double z_lo = base_top + shape.bounding_radius();
-  const double z_hi = cfg.domain.height - shape.bounding_radius();
+  const double z_lo = base_top + largest.bounding_radius();
+  const double z_hi = cfg.domain.height - largest.bounding_radius();
   const std::size_t n_base = g.size();
-  add_random_fill(g, placer, cfg.particles.count, shape, cfg.particles.density, box, z_lo, z_hi,
-                  rng);
+  std::vector<double> factors = draw_size_factors(cfg.particles, cfg.particles.count, rng);
+  std::sort(factors.begin(), factors.end(), std::greater<>());
+  std::vector<Spheroid> shapes;
+  shapes.reserve(factors.size());
+  for (const double f : factors) {
+    shapes.push_back(f == 1.0
+                         ? shape
+                         : Spheroid::from_equivalent_radius(cfg.particles.equivalent_radius * f,
+                                                            cfg.particles.aspect_ratio));
+  }
+  add_random_fill(g, placer, shapes, cfg.particles.density, box, z_lo, z_hi, rng);
   number_bottom_up(g, n_base);
   return g;
 }

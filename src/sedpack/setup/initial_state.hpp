@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "sedpack/config/params.hpp"
 #include "sedpack/contact/periodic.hpp"
@@ -59,6 +60,10 @@ BaseLayerInfo add_base_layer(Grains& g, SequentialPlacer& placer, const Spheroid
 /// `count` mobile grains at uniformly random positions (centres with z in [z_lo, z_hi]) and
 /// orientations, at rest, without overlaps. Throws SetupError when the column cannot hold them.
 void add_random_fill(Grains& g, SequentialPlacer& placer, std::int64_t count, const Spheroid& shape,
+                     double density, const PeriodicXY& box, double z_lo, double z_hi, Rng& rng);
+/// The same with one shape per grain, placed in the order given (the placer's cell must hold the
+/// largest; z_lo and z_hi must keep the largest inside the column).
+void add_random_fill(Grains& g, SequentialPlacer& placer, const std::vector<Spheroid>& shapes,
                      double density, const PeriodicXY& box, double z_lo, double z_hi, Rng& rng);
 
 /// Renumbers grains first .. size() - 1 from the bottom up (increasing centre height, ties by
