@@ -42,6 +42,8 @@ void expect_identical(const Config& x, const Config& y) {
   EXPECT_BITS(x.particles.density, y.particles.density);
   EXPECT_EQ(x.particles.initial, y.particles.initial);
   EXPECT_EQ(x.particles.size_distribution, y.particles.size_distribution);
+  EXPECT_BITS(x.particles.mixture_fraction, y.particles.mixture_fraction);
+  EXPECT_BITS(x.particles.mixture_aspect_ratio, y.particles.mixture_aspect_ratio);
   EXPECT_BITS(x.particles.size_spread, y.particles.size_spread);
   ASSERT_EQ(x.particles.sizes.size(), y.particles.sizes.size());
   for (std::size_t k = 0; k < x.particles.sizes.size(); ++k) {
@@ -395,6 +397,8 @@ TEST(Config, TomlRoundTripIsExact) {
   c.particles.size_distribution = SizeDistribution::Discrete;
   c.particles.sizes = {0.8, 1.0 + 1.0 / 3.0};
   c.particles.size_fractions = {0.1 + 0.2, 0.7};  // 0.30000000000000004: adds up to 1 within 1e-6
+  c.particles.mixture_fraction = 1.0 / 3.0;
+  c.particles.mixture_aspect_ratio = std::nextafter(2.0, 3.0);
   c.contact.normal_stiffness = 1e20;
   c.contact.restitution = std::nextafter(1.0, 0.0);
   c.contact.friction = -0.0;  // >= 0 and its sign must survive
@@ -472,6 +476,10 @@ TEST(Config, SizeDistributionKeysAreCheckedTogether) {
                             "size_fractions = [0.5, 0.5]\n")
                 .find("domain.width = 0.02 is too small: it must be at least 2 * (2 * b) = 0.024"),
             std::string::npos);
+  EXPECT_EQ(error_of(p + "mixture_aspect_ratio = 2\n"),
+            "t.toml: particles.mixture_aspect_ratio = 2 has no effect with "
+            "particles.mixture_fraction = 0 (set the number fraction of the second shape)");
+  EXPECT_EQ(error_of(p + "mixture_fraction = 0.3\nmixture_aspect_ratio = 2\n"), "");
   // A valid discrete mixture parses.
   const Config c = parse_config(p + "size_distribution = \"discrete\"\nsizes = [0.8, 1.25]\n"
                                     "size_fractions = [0.5, 0.5]\n",

@@ -209,6 +209,42 @@ TEST(RandomFill, LognormalFillHasItsSizesAndNoOverlaps) {
   EXPECT_NEAR(sd, 0.2 * 0.98657, 0.03);
 }
 
+// A mixture of prolate (alpha = 0.5) and oblate (alpha = 2) grains: the fill holds the two shapes
+// in the requested number fraction (within 4 standard errors), no two grains overlap, and the
+// base layer is of the first shape.
+TEST(RandomFill, ShapeMixtureHasItsFractionAndNoOverlaps) {
+  Config c;
+  c.domain.width = 0.03;
+  c.domain.height = 0.12;
+  c.particles.count = 400;
+  c.particles.aspect_ratio = 0.5;
+  c.particles.mixture_fraction = 0.3;
+  c.particles.mixture_aspect_ratio = 2.0;
+  const Grains g = make_initial_state(c);
+  EXPECT_FALSE(any_overlap(g, PeriodicXY{0.03, 0.03}));
+  int second = 0, mobile = 0;
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const double alpha = g.shape[k].aspect_ratio();
+    if (g.fixed[k]) {
+      EXPECT_NEAR(alpha, 0.5, 1e-14);
+      continue;
+    }
+    ++mobile;
+    if (std::fabs(alpha - 2.0) < 1e-12) {
+      ++second;
+    } else {
+      EXPECT_NEAR(alpha, 0.5, 1e-14);
+    }
+  }
+  ASSERT_EQ(mobile, 400);
+  EXPECT_NEAR(second / 400.0, 0.3, 4.0 * std::sqrt(0.3 * 0.7 / 400.0));
+  // The largest grain over both shapes: the prolate one (b = r 0.5^(-2/3) = 1.59 r against
+  // a = r 2^(1/3) = 1.26 r).
+  EXPECT_NEAR(largest_grain(c.particles).aspect_ratio(), 0.5, 1e-14);
+  EXPECT_NEAR(smallest_grain(c.particles).inscribed_radius(),
+              Spheroid::from_equivalent_radius(2e-3, 2.0).b, 1e-15);
+}
+
 TEST(RandomFill, FillIsNumberedBottomUpAfterTheBaseLayerWhichKeepsItsOrder) {
   Config c;
   c.domain.width = 0.03;

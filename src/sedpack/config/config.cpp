@@ -69,6 +69,7 @@ struct Interval {
 constexpr Interval kPositive{0.0, false, kInf, false};
 constexpr Interval kNonNegative{0.0, true, kInf, false};
 constexpr Interval kUnitOpenClosed{0.0, false, 1.0, true};
+constexpr Interval kUnitClosed{0.0, true, 1.0, true};
 /// particles.aspect_ratio: prolate below 1, oblate above, the contact solver tested over it.
 constexpr Interval kAspectRatio{0.0, false, 5.0, true};
 /// particles.size_spread: sigma of ln r (lognormal) or the relative half-width (uniform, < 1).
@@ -298,6 +299,10 @@ void apply_key(Config& c, const std::string& key, const toml::node& n, const Sit
     c.particles.sizes = read_number_list(n, key, site, kSizeFactor);
   } else if (key == "particles.size_fractions") {
     c.particles.size_fractions = read_number_list(n, key, site, kUnitOpenClosed);
+  } else if (key == "particles.mixture_fraction") {
+    c.particles.mixture_fraction = read_number(n, key, site, kUnitClosed, "");
+  } else if (key == "particles.mixture_aspect_ratio") {
+    c.particles.mixture_aspect_ratio = read_number(n, key, site, kAspectRatio, "");
     // [contact]
   } else if (key == "contact.normal_stiffness") {
     c.contact.normal_stiffness = read_number(n, key, site, kPositive, "N/m");
@@ -720,6 +725,12 @@ void check_size_distribution(const ParticleParams& p, const Site& site) {
                            "1 + s] times particles.equivalent_radius, so s must be below 1",
                            p.size_spread));
   }
+  if (p.mixture_fraction == 0.0 && p.mixture_aspect_ratio != 1.0) {
+    fail(site, fmt::format("particles.mixture_aspect_ratio = {} has no effect with "
+                           "particles.mixture_fraction = 0 (set the number fraction of the "
+                           "second shape)",
+                           p.mixture_aspect_ratio));
+  }
   if (!discrete && (!p.sizes.empty() || !p.size_fractions.empty())) {
     fail(site, fmt::format("particles.sizes and particles.size_fractions have no effect with "
                            "particles.size_distribution = \"{}\" (they are for \"discrete\")",
@@ -867,6 +878,8 @@ const std::vector<std::string>& config_keys() {
       "particles.size_spread",
       "particles.sizes",
       "particles.size_fractions",
+      "particles.mixture_fraction",
+      "particles.mixture_aspect_ratio",
       "contact.normal_stiffness",
       "contact.restitution",
       "contact.friction",
@@ -1016,7 +1029,9 @@ nlohmann::json config_to_json(const Config& c) {
                     {"size_distribution", size_distribution_name(c.particles.size_distribution)},
                     {"size_spread", c.particles.size_spread},
                     {"sizes", c.particles.sizes},
-                    {"size_fractions", c.particles.size_fractions}};
+                    {"size_fractions", c.particles.size_fractions},
+                    {"mixture_fraction", c.particles.mixture_fraction},
+                    {"mixture_aspect_ratio", c.particles.mixture_aspect_ratio}};
   j["contact"] = {{"normal_stiffness", c.contact.normal_stiffness},
                   {"restitution", c.contact.restitution},
                   {"friction", c.contact.friction},
@@ -1098,6 +1113,8 @@ std::string config_to_toml(const Config& c) {
   };
   line("sizes", list(c.particles.sizes));
   line("size_fractions", list(c.particles.size_fractions));
+  line("mixture_fraction", num(c.particles.mixture_fraction));
+  line("mixture_aspect_ratio", num(c.particles.mixture_aspect_ratio));
   t += "\n[contact]\n";
   line("normal_stiffness", num(c.contact.normal_stiffness));
   line("restitution", num(c.contact.restitution));

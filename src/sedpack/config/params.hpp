@@ -31,14 +31,17 @@ struct ParticleParams {
   double aspect_ratio = 0.6;       ///< a/b in (0, 5]                       `particles.aspect_ratio`
   double density = 2700.0;         ///< [kg/m^3]                            `particles.density`
   std::string initial = "random";  ///< "random" or a CSV path             `particles.initial`
-  /// Equivalent radii of a random fill: equivalent_radius times a factor drawn per grain
-  /// (setup/size_distribution.hpp). `particles.size_distribution`
+  /// `particles.size_distribution`: equivalent radii of a random fill, equivalent_radius times a
+  /// factor drawn per grain (setup/size_distribution.hpp).
   SizeDistribution size_distribution = SizeDistribution::Monodisperse;
-  /// [-] lognormal: sigma of ln(factor); uniform: half-width s, factor in [1 - s, 1 + s]
-  double size_spread = 0.0;   ///<                                          `particles.size_spread`
-  std::vector<double> sizes;  ///< [-] discrete: the factors    `particles.sizes`
-  std::vector<double>
-      size_fractions;  ///< [-] discrete: number fractions `particles.size_fractions`
+  /// [-] `particles.size_spread`: lognormal: sigma of ln(factor); uniform: half-width s, factor
+  /// in [1 - s, 1 + s].
+  double size_spread = 0.0;
+  std::vector<double> sizes;           ///< [-] `particles.sizes`: discrete: the factors
+  std::vector<double> size_fractions;  ///< [-] `particles.size_fractions`: their number fractions
+  /// [-] `particles.mixture_fraction`: number fraction of the fill's grains of the second shape.
+  double mixture_fraction = 0.0;
+  double mixture_aspect_ratio = 1.0;  ///< [-] `particles.mixture_aspect_ratio`: its a/b
 };
 
 struct ContactParams {

@@ -288,8 +288,9 @@ Grains make_initial_state(const Config& cfg) {
     g.sync_angmom_from_w();
     return g;
   }
-  // The base layer is of reference-size grains (particles.equivalent_radius); the fill's grains
-  // follow particles.size_distribution, largest placed first (docs/CONFIG.md).
+  // The base layer is of reference grains (particles.equivalent_radius, particles.aspect_ratio);
+  // the fill's grains follow particles.size_distribution and particles.mixture_*, the largest
+  // (by bounding radius) placed first (docs/CONFIG.md).
   const Spheroid shape =
       Spheroid::from_equivalent_radius(cfg.particles.equivalent_radius, cfg.particles.aspect_ratio);
   const Spheroid largest = largest_grain(cfg.particles);
@@ -303,16 +304,22 @@ Grains make_initial_state(const Config& cfg) {
   const double z_lo = base_top + largest.bounding_radius();
   const double z_hi = cfg.domain.height - largest.bounding_radius();
   const std::size_t n_base = g.size();
-  std::vector<double> factors = draw_size_factors(cfg.particles, cfg.particles.count, rng);
-  std::sort(factors.begin(), factors.end(), std::greater<>());
+  const std::vector<double> factors = draw_size_factors(cfg.particles, cfg.particles.count, rng);
+  const std::vector<bool> second = draw_mixture(cfg.particles, cfg.particles.count, rng);
   std::vector<Spheroid> shapes;
   shapes.reserve(factors.size());
-  for (const double f : factors) {
-    shapes.push_back(f == 1.0
+  for (std::size_t k = 0; k < factors.size(); ++k) {
+    const double alpha =
+        second[k] ? cfg.particles.mixture_aspect_ratio : cfg.particles.aspect_ratio;
+    shapes.push_back(factors[k] == 1.0 && !second[k]
                          ? shape
-                         : Spheroid::from_equivalent_radius(cfg.particles.equivalent_radius * f,
-                                                            cfg.particles.aspect_ratio));
+                         : Spheroid::from_equivalent_radius(
+                               cfg.particles.equivalent_radius * factors[k], alpha));
   }
+  // Largest first (by bounding radius); the order among equal ones is the draw order.
+  std::stable_sort(shapes.begin(), shapes.end(), [](const Spheroid& x, const Spheroid& y) {
+    return x.bounding_radius() > y.bounding_radius();
+  });
   add_random_fill(g, placer, shapes, cfg.particles.density, box, z_lo, z_hi, rng);
   number_bottom_up(g, n_base);
   return g;

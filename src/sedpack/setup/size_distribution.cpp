@@ -22,11 +22,26 @@ SizeRange size_range(const ParticleParams& p) {
 }
 
 Spheroid smallest_grain(const ParticleParams& p) {
-  return Spheroid::from_equivalent_radius(p.equivalent_radius * size_range(p).lo, p.aspect_ratio);
+  const double r = p.equivalent_radius * size_range(p).lo;
+  const Spheroid first = Spheroid::from_equivalent_radius(r, p.aspect_ratio);
+  if (!(p.mixture_fraction > 0.0)) return first;
+  const Spheroid second = Spheroid::from_equivalent_radius(r, p.mixture_aspect_ratio);
+  return second.inscribed_radius() < first.inscribed_radius() ? second : first;
 }
 
 Spheroid largest_grain(const ParticleParams& p) {
-  return Spheroid::from_equivalent_radius(p.equivalent_radius * size_range(p).hi, p.aspect_ratio);
+  const double r = p.equivalent_radius * size_range(p).hi;
+  const Spheroid first = Spheroid::from_equivalent_radius(r, p.aspect_ratio);
+  if (!(p.mixture_fraction > 0.0)) return first;
+  const Spheroid second = Spheroid::from_equivalent_radius(r, p.mixture_aspect_ratio);
+  return second.bounding_radius() > first.bounding_radius() ? second : first;
+}
+
+std::vector<bool> draw_mixture(const ParticleParams& p, std::int64_t count, Rng& rng) {
+  std::vector<bool> second(static_cast<std::size_t>(std::max<std::int64_t>(count, 0)), false);
+  if (!(p.mixture_fraction > 0.0)) return second;
+  for (std::size_t k = 0; k < second.size(); ++k) second[k] = rng.uniform() < p.mixture_fraction;
+  return second;
 }
 
 std::vector<double> draw_size_factors(const ParticleParams& p, std::int64_t count, Rng& rng) {

@@ -1,6 +1,8 @@
-// Grain sizes of a random fill (docs/CONFIG.md, `particles.size_distribution`): every grain's
-// equivalent radius is the reference radius `particles.equivalent_radius` times a factor drawn
-// here, by number, independently for each grain. The shape (aspect ratio) is the same for all.
+// Grain sizes and shapes of a random fill (docs/CONFIG.md, `particles.size_distribution` and
+// `particles.mixture_*`): every grain's equivalent radius is the reference radius
+// `particles.equivalent_radius` times a factor drawn here, by number, independently for each
+// grain; its aspect ratio is `particles.aspect_ratio`, or with probability
+// `particles.mixture_fraction` `particles.mixture_aspect_ratio`.
 #pragma once
 
 #include <vector>
@@ -22,9 +24,14 @@ struct SizeRange {
 };
 [[nodiscard]] SizeRange size_range(const ParticleParams& p);
 
-/// The grain of the smallest and of the largest equivalent radius the fill can hold.
+/// The grain of the smallest inscribed radius and the grain of the largest bounding radius the
+/// fill can hold (over both shapes of a mixture).
 [[nodiscard]] Spheroid smallest_grain(const ParticleParams& p);
 [[nodiscard]] Spheroid largest_grain(const ParticleParams& p);
+
+/// `count` shape choices drawn in order from `rng`: true for the second shape of a mixture (no
+/// draw at all when particles.mixture_fraction = 0: all false).
+[[nodiscard]] std::vector<bool> draw_mixture(const ParticleParams& p, std::int64_t count, Rng& rng);
 
 /// `count` factors drawn in order from `rng` (no draw at all when monodisperse: all 1).
 [[nodiscard]] std::vector<double> draw_size_factors(const ParticleParams& p, std::int64_t count,
