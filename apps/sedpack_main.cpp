@@ -381,7 +381,8 @@ int cmd_render(const std::string& dir, const std::string& config, int width, int
 // (std::bad_alloc while building the command line) should terminate.
 int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   CLI::App app{
-      "sedpack: sedimentation of spheroids (prolate or oblate) through a viscous fluid into loose packings,\n"
+      "sedpack: sedimentation of spheroids (prolate or oblate) through a viscous fluid into loose "
+      "packings,\n"
       "and their analysis (packing fraction, contact number, orientational order)."};
   app.require_subcommand(1);
   bool quiet = false;

@@ -164,9 +164,9 @@ void expect_spinning_grains_never_miss_a_contact(double alpha0, double alpha1, b
         const OrientedSpheroid A(g.shape[k], Vec3::Zero(), long_axis(g.q[k]));
         clear = perram_wertheim(A, OrientedSpheroid(s, d, long_axis(q))).F > 1.1;
       } else {
-        clear = !capsules_overlap(Vec3::Zero(), long_axis(g.q[k]),
-                                  g.shape[k].capsule_half_length(), g.shape[k].capsule_radius(), d,
-                                  long_axis(q), s.capsule_half_length(), s.capsule_radius());
+        clear = !capsules_overlap(Vec3::Zero(), long_axis(g.q[k]), g.shape[k].capsule_half_length(),
+                                  g.shape[k].capsule_radius(), d, long_axis(q),
+                                  s.capsule_half_length(), s.capsule_radius());
       }
     }
     if (!clear) continue;

@@ -13,11 +13,12 @@ using namespace sedpack;
 
 namespace {
 
-nlohmann::json sediment(double friction, const std::string& name) {
+nlohmann::json sediment(double friction, const std::string& name, double alpha = 1.0,
+                        double viscosity = 0.5) {
   Config c = load_config(std::string(SEDPACK_SOURCE_DIR) + "/examples/demo.toml");
-  c.particles.aspect_ratio = 1.0;
+  c.particles.aspect_ratio = alpha;
   c.contact.friction = friction;
-  c.fluid.viscosity = 0.5;
+  c.fluid.viscosity = viscosity;
   c.domain.height = 0.07;
   c.run.max_time = 8.0;
   c.run.threads = 0;
@@ -49,4 +50,16 @@ TEST(LongSedimentation, FrictionlessSpheresSettleToRandomClosePacking) {
   const auto j = sediment(0.0, "mu0");
   EXPECT_NEAR(j["packing_fraction"].get<double>(), 0.64, 0.015);
   EXPECT_NEAR(j["contact_number"].get<double>(), 6.1, 0.3);
+}
+
+TEST(LongSedimentation, FrictionlessLensesSettleNearTheSpheroidDensityMaximum) {
+  // Frictionless oblate spheroids of aspect ratio 1.5 (lenses): packings of spheroids peak near
+  // that aspect ratio or its inverse at 0.70-0.71 (Zhou et al. 2011, DEM; Donev et al. 2004 find
+  // the jammed-packing maximum there too) with Z near the isostatic 10. One seed in the small
+  // box: 0.705 and Z = 9.27 measured (docs/REPRODUCTION.md, "Beyond the paper").
+  const auto j = sediment(0.0, "oblate_mu0", 1.5, 0.05);
+  EXPECT_NEAR(j["packing_fraction"].get<double>(), 0.705, 0.02);
+  EXPECT_NEAR(j["contact_number"].get<double>(), 9.3, 0.7);
+  // The lenses lean towards lying flat: their symmetry axes towards the vertical (chi < 0).
+  EXPECT_LT(j["chi"].get<double>(), 0.0);
 }

@@ -296,9 +296,10 @@ TEST(Restitution, DefaultStepMatchesTheClampedModelOnAverageOverContactPhases) {
     sum40 += e40;
   }
   const double mean20 = sum20 / kPhases, mean40 = sum40 / kPhases;
-  std::printf("[ info ] restitution: mean %.4f (t_c/20), %.4f (t_c/40), model %.4f; largest "
-              "single-collision error %.2f %% (t_c/20), %.2f %% (t_c/40)\n",
-              mean20, mean40, model, 100 * worst20 / model, 100 * worst40 / model);
+  std::printf(
+      "[ info ] restitution: mean %.4f (t_c/20), %.4f (t_c/40), model %.4f; largest "
+      "single-collision error %.2f %% (t_c/20), %.2f %% (t_c/40)\n",
+      mean20, mean40, model, 100 * worst20 / model, 100 * worst40 / model);
   EXPECT_LT(std::fabs(mean20 - model), 0.01 * model);
   EXPECT_LT(std::fabs(mean40 - model), 0.01 * model);
   EXPECT_LT(worst20, 0.05 * model);

@@ -1350,7 +1350,8 @@ class Engine {
   std::vector<double> pair_fn_, pair_ft_, pair_overlap_;
   std::vector<typename Law::PairConstants> pair_law_;   ///< per pair, from its effective mass
   std::vector<typename Law::PairConstants> floor_law_;  ///< per grain, effective mass = its mass
-  std::vector<double> floor_reach_;  ///< 2 max(a, b): a centre this high above the floor is off it [m]
+  std::vector<double>
+      floor_reach_;  ///< 2 max(a, b): a centre this high above the floor is off it [m]
   std::vector<Vec3> floor_spring_;
   std::vector<std::uint8_t> floor_active_;
   std::vector<double> floor_fn_, floor_ft_;

@@ -200,8 +200,7 @@ bool grains_consistent(const Grains& g) {
   for (std::size_t k = 0; k < n; ++k) {
     const Spheroid& s = g.shape[k];
     if (!(s.a > 0.0 && s.b > 0.0 && std::isfinite(s.a) && std::isfinite(s.b)) ||
-        !(g.mass[k] > 0.0) ||
-        !std::isfinite(g.mass[k]) || !(g.inertia[k].minCoeff() > 0.0) ||
+        !(g.mass[k] > 0.0) || !std::isfinite(g.mass[k]) || !(g.inertia[k].minCoeff() > 0.0) ||
         !g.inertia[k].allFinite() || !g.x[k].allFinite() || !g.q[k].coeffs().allFinite() ||
         g.fixed[k] > 1) {
       return false;
