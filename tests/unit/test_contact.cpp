@@ -250,99 +250,77 @@ TEST(PerramWertheim, InvariantUnderSwapTranslationRotationAndScale) {
 // 0.2 x depth / a (1.03 % at 0.05 a, 3.8 % at 0.2 a in 2000 random pairs); there the tolerances
 // are 1.5 % and 4.5 %. The deviation is a property of the overlap's definition, not of the solver
 // (it vanishes for spheres and is below 0.2 % for alpha = 0.8).
+namespace {
+
+/// Tolerances of expect_depth_matches_brute_force: relative overlap error and normal angle for
+/// overlaps up to 0.05 r (small) and 0.2 r (large), r the smaller inscribed radius.
+struct DepthTolerance {
+  double small, large, angle_small, angle_large;
+};
+
+/// `per_bin` random touching pairs of each overlap class for grains sA and sB: PW's overlap and
+/// normal against the brute-force penetration depth; prints the largest errors.
+void expect_depth_matches_brute_force(const Spheroid& sA, const Spheroid& sB, int per_bin,
+                                      const DepthTolerance& tol, std::mt19937_64& rng) {
+  const double r = std::min(sA.inscribed_radius(), sB.inscribed_radius());
+  const double alphaA = sA.aspect_ratio(), alphaB = sB.aspect_ratio();
+  int n_small = 0, n_large = 0;
+  double err_small = 0, err_large = 0, ang_small = 0, ang_large = 0;
+  while (n_small < per_bin || n_large < per_bin) {
+    const Vec3 uA = random_unit(rng), uB = random_unit(rng), e = random_unit(rng);
+    // Overlap along e up to 0.25 r; the penetration depth is at most that.
+    const double t = contact_distance(sA, uA, sB, uB, e) - uniform(rng, 0.0, 0.25 * r);
+    const OrientedSpheroid A(sA, Vec3(0.0, 0.0, 0.01), uA), B(sB, A.c + t * e, uB);
+    const DepthRef ref = brute_force_depth(A, B);
+    if (ref.depth < 1e-6 * r || ref.depth > 0.2 * r) continue;
+    const bool small = ref.depth <= 0.05 * r;
+    if (small ? n_small >= per_bin : n_large >= per_bin) continue;
+    const PWContact c = perram_wertheim(A, B);
+    ASSERT_TRUE(c.touching);
+    const double err = std::fabs(c.overlap - ref.depth) / ref.depth;
+    const double ang = angle_between(c.normal, ref.normal);
+    (small ? n_small : n_large) += 1;
+    double& e_max = small ? err_small : err_large;
+    double& a_max = small ? ang_small : ang_large;
+    e_max = std::max(e_max, err);
+    a_max = std::max(a_max, ang);
+    ASSERT_LT(err, small ? tol.small : tol.large)
+        << "alpha " << alphaA << ", " << alphaB << " depth/r " << ref.depth / r;
+    ASSERT_LT(ang, small ? tol.angle_small : tol.angle_large)
+        << "alpha " << alphaA << ", " << alphaB << " depth/r " << ref.depth / r;
+  }
+  std::printf(
+      "[ info ] alpha %.1f, %.1f: max rel. overlap error %.2e (<=0.05r), %.2e (<=0.2r); max "
+      "normal angle %.3f deg, %.3f deg\n",
+      alphaA, alphaB, err_small, err_large, ang_small / kDeg, ang_large / kDeg);
+}
+
+}  // namespace
+
 TEST(PerramWertheim, RandomPairsMatchBruteForcePenetrationDepth) {
   std::mt19937_64 rng(2024);
   for (const double alpha : kAlphas) {
     const Spheroid s = Spheroid::from_equivalent_radius(kRv, alpha);
-    const double tol_small = alpha < 0.4 ? 0.015 : 0.01, tol_large = alpha < 0.4 ? 0.045 : 0.03;
-    int n_small = 0, n_large = 0;
-    double err_small = 0, err_large = 0, ang_small = 0, ang_large = 0;
-    while (n_small < 150 || n_large < 150) {
-      const Vec3 uA = random_unit(rng), uB = random_unit(rng), e = random_unit(rng);
-      const double tc = contact_distance(s, uA, s, uB, e);
-      // Overlap along e up to 0.25 a; the penetration depth is at most that.
-      const double t = tc - uniform(rng, 0.0, 0.25 * s.a);
-      const OrientedSpheroid A(s, Vec3(0.0, 0.0, 0.01), uA), B(s, A.c + t * e, uB);
-      const DepthRef ref = brute_force_depth(A, B);
-      if (ref.depth < 1e-6 * s.a || ref.depth > 0.2 * s.a) continue;
-      const bool small = ref.depth <= 0.05 * s.a;
-      if (small ? n_small >= 150 : n_large >= 150) continue;
-      const PWContact c = perram_wertheim(A, B);
-      ASSERT_TRUE(c.touching);
-      const double err = std::fabs(c.overlap - ref.depth) / ref.depth;
-      const double ang = angle_between(c.normal, ref.normal);
-      if (small) {
-        ++n_small;
-        err_small = std::max(err_small, err);
-        ang_small = std::max(ang_small, ang);
-        ASSERT_LT(err, tol_small) << "alpha " << alpha << " depth/a " << ref.depth / s.a;
-        ASSERT_LT(ang, 2.0 * kDeg) << "alpha " << alpha << " depth/a " << ref.depth / s.a;
-      } else {
-        ++n_large;
-        err_large = std::max(err_large, err);
-        ang_large = std::max(ang_large, ang);
-        ASSERT_LT(err, tol_large) << "alpha " << alpha << " depth/a " << ref.depth / s.a;
-        ASSERT_LT(ang, 4.0 * kDeg) << "alpha " << alpha << " depth/a " << ref.depth / s.a;
-      }
-    }
-    std::printf(
-        "[ info ] alpha %.1f: max rel. overlap error %.2e (<=0.05a), %.2e (<=0.2a); max normal "
-        "angle %.3f deg, %.3f deg\n",
-        alpha, err_small, err_large, ang_small / kDeg, ang_large / kDeg);
+    const double small = alpha < 0.4 ? 0.015 : 0.01, large = alpha < 0.4 ? 0.045 : 0.03;
+    expect_depth_matches_brute_force(s, s, 150, {small, large, 2.0 * kDeg, 4.0 * kDeg}, rng);
   }
 }
 
 // Oblate grains (alpha = a/b > 1, b the short semi-axis along u) and mixed prolate-oblate pairs,
-// the same check: PW's overlap and normal against the brute-force penetration depth, with the
-// overlap scale r the smaller inscribed radius. Tolerances as for prolate grains of the same
-// anisotropy (alpha = 3 is as elongated as 1/3; 5 is the flattest grain the config allows).
+// the same check. Tolerances as for prolate grains of the same anisotropy (alpha = 3 is as
+// elongated as 1/3); alpha = 5, the flattest grain the config allows, measured: overlap within
+// 2.0 % and 6.8 %, normal within 1.3 and 6.3 degrees.
 TEST(PerramWertheim, OblateAndMixedPairsMatchBruteForcePenetrationDepth) {
   std::mt19937_64 rng(2025);
   const std::array<std::pair<double, double>, 6> cases{
       {{1.5, 1.5}, {2.0, 2.0}, {3.0, 3.0}, {5.0, 5.0}, {0.5, 2.0}, {1.0, 3.0}}};
   for (const auto& [alphaA, alphaB] : cases) {
-    const Spheroid sA = Spheroid::from_equivalent_radius(kRv, alphaA);
-    const Spheroid sB = Spheroid::from_equivalent_radius(kRv, alphaB);
-    const double r = std::min(sA.inscribed_radius(), sB.inscribed_radius());
     const double worst = std::max(std::max(alphaA, 1.0 / alphaA), std::max(alphaB, 1.0 / alphaB));
-    const double tol_small = worst > 4.0 ? 0.03 : worst > 2.5 ? 0.015 : 0.01;
-    const double tol_large = worst > 4.0 ? 0.09 : worst > 2.5 ? 0.045 : 0.03;
-    // Measured at alpha = 5: 1.3 deg (small overlaps), 6.3 deg (large); below 4 deg otherwise.
-    const double ang_tol = worst > 4.0 ? 2.0 * kDeg : kDeg;  // x 2 (small), x 4 (large)
-    int n_small = 0, n_large = 0;
-    double err_small = 0, err_large = 0, ang_small = 0, ang_large = 0;
-    while (n_small < 100 || n_large < 100) {
-      const Vec3 uA = random_unit(rng), uB = random_unit(rng), e = random_unit(rng);
-      const double t = contact_distance(sA, uA, sB, uB, e) - uniform(rng, 0.0, 0.25 * r);
-      const OrientedSpheroid A(sA, Vec3(0.0, 0.0, 0.01), uA), B(sB, A.c + t * e, uB);
-      const DepthRef ref = brute_force_depth(A, B);
-      if (ref.depth < 1e-6 * r || ref.depth > 0.2 * r) continue;
-      const bool small = ref.depth <= 0.05 * r;
-      if (small ? n_small >= 100 : n_large >= 100) continue;
-      const PWContact c = perram_wertheim(A, B);
-      ASSERT_TRUE(c.touching);
-      const double err = std::fabs(c.overlap - ref.depth) / ref.depth;
-      const double ang = angle_between(c.normal, ref.normal);
-      if (small) {
-        ++n_small;
-        err_small = std::max(err_small, err);
-        ang_small = std::max(ang_small, ang);
-        ASSERT_LT(err, tol_small) << "alpha " << alphaA << ", " << alphaB << " depth/r "
-                                  << ref.depth / r;
-        ASSERT_LT(ang, 2.0 * ang_tol) << "alpha " << alphaA << ", " << alphaB;
-      } else {
-        ++n_large;
-        err_large = std::max(err_large, err);
-        ang_large = std::max(ang_large, ang);
-        ASSERT_LT(err, tol_large) << "alpha " << alphaA << ", " << alphaB << " depth/r "
-                                  << ref.depth / r;
-        ASSERT_LT(ang, 4.0 * ang_tol) << "alpha " << alphaA << ", " << alphaB;
-      }
-    }
-    std::printf(
-        "[ info ] alpha %.1f, %.1f: max rel. overlap error %.2e (<=0.05r), %.2e (<=0.2r); max "
-        "normal angle %.3f deg, %.3f deg\n",
-        alphaA, alphaB, err_small, err_large, ang_small / kDeg, ang_large / kDeg);
+    const DepthTolerance tol = worst > 4.0   ? DepthTolerance{0.03, 0.09, 4.0 * kDeg, 8.0 * kDeg}
+                               : worst > 2.5 ? DepthTolerance{0.015, 0.045, 2.0 * kDeg, 4.0 * kDeg}
+                                             : DepthTolerance{0.01, 0.03, 2.0 * kDeg, 4.0 * kDeg};
+    expect_depth_matches_brute_force(Spheroid::from_equivalent_radius(kRv, alphaA),
+                                     Spheroid::from_equivalent_radius(kRv, alphaB), 100, tol, rng);
   }
 }
 
