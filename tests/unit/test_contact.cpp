@@ -14,7 +14,9 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <random>
+#include <span>
 #include <vector>
 
 #include "sedpack/contact/capsule.hpp"
@@ -397,22 +399,43 @@ TEST(Capsule, SegmentDistanceMatchesBruteForce) {
   }
 }
 
+namespace {
+
+/// Pair i of a bounding-volume test: grains of aspect ratios alphas[i % n] and
+/// alphas[(i / n) % n] at random orientations, touching mostly by a grazing contact (the hard case
+/// for a bounding volume), some deeply; nullopt when PW finds the pair apart.
+struct RandomPair {
+  Spheroid sA, sB;
+  OrientedSpheroid A, B;
+};
+std::optional<RandomPair> random_touching_pair(std::span<const double> alphas, int i,
+                                               std::mt19937_64& rng) {
+  const auto n = static_cast<int>(alphas.size());
+  const Spheroid sA =
+      Spheroid::from_equivalent_radius(kRv, alphas[static_cast<std::size_t>(i % n)]);
+  const Spheroid sB =
+      Spheroid::from_equivalent_radius(kRv, alphas[static_cast<std::size_t>((i / n) % n)]);
+  const Vec3 uA = random_unit(rng), uB = random_unit(rng), e = random_unit(rng);
+  const double f = i % 2 ? 1.0 - 1e-6 * uniform(rng, 0.0, 1.0) : uniform(rng, 0.0, 1.0);
+  const double t = contact_distance(sA, uA, sB, uB, e) * f;
+  const OrientedSpheroid A(sA, Vec3(0.01, 0.02, 0.03), uA), B(sB, A.c + t * e, uB);
+  if (!perram_wertheim(A, B).touching) return std::nullopt;
+  return RandomPair{sA, sB, A, B};
+}
+
+}  // namespace
+
 // The capsule filter never rejects a pair that PW says touches (1e5 random pairs, mixed aspect
 // ratios), and rejects most non-touching pairs within 1.1 bounding diameters (2.2 b) of each other.
 TEST(Capsule, NeverRejectsTouchingPairsAndRejectsMostFarPairs) {
   std::mt19937_64 rng(99);
   int touching = 0;
   for (int i = 0; i < 100000; ++i) {
-    const Spheroid sA = Spheroid::from_equivalent_radius(kRv, kAlphas[i % 4]);
-    const Spheroid sB = Spheroid::from_equivalent_radius(kRv, kAlphas[(i / 4) % 4]);
-    const Vec3 uA = random_unit(rng), uB = random_unit(rng), e = random_unit(rng);
-    // Mostly grazing contacts (the hard case for a bounding volume), some deep ones.
-    const double f = i % 2 ? 1.0 - 1e-6 * uniform(rng, 0.0, 1.0) : uniform(rng, 0.0, 1.0);
-    const double t = contact_distance(sA, uA, sB, uB, e) * f;
-    const OrientedSpheroid A(sA, Vec3(0.01, 0.02, 0.03), uA), B(sB, A.c + t * e, uB);
-    if (!perram_wertheim(A, B).touching) continue;
+    const auto pair = random_touching_pair(kAlphas, i, rng);
+    if (!pair) continue;
+    const auto& [sA, sB, A, B] = *pair;
     ++touching;
-    ASSERT_TRUE(capsules_overlap(A.c, uA, sA.capsule_half_length(), sA.capsule_radius(), B.c, uB,
+    ASSERT_TRUE(capsules_overlap(A.c, A.u, sA.capsule_half_length(), sA.capsule_radius(), B.c, B.u,
                                  sB.capsule_half_length(), sB.capsule_radius()))
         << "pair " << i;
   }
@@ -464,16 +487,12 @@ TEST(Capsule, OblateBoundNeverRejectsTouchingPairsAndTheSlabTightensIt) {
   };
   int touching = 0;
   for (int i = 0; i < 100000; ++i) {
-    const Spheroid sA = Spheroid::from_equivalent_radius(kRv, alphas[i % 7]);
-    const Spheroid sB = Spheroid::from_equivalent_radius(kRv, alphas[(i / 7) % 7]);
-    const Vec3 uA = random_unit(rng), uB = random_unit(rng), e = random_unit(rng);
-    const double f = i % 2 ? 1.0 - 1e-6 * uniform(rng, 0.0, 1.0) : uniform(rng, 0.0, 1.0);
-    const double t = contact_distance(sA, uA, sB, uB, e) * f;
-    const OrientedSpheroid A(sA, Vec3(0.01, 0.02, 0.03), uA), B(sB, A.c + t * e, uB);
-    if (!perram_wertheim(A, B).touching) continue;
+    const auto pair = random_touching_pair(alphas, i, rng);
+    if (!pair) continue;
+    const auto& [sA, sB, A, B] = *pair;
     ++touching;
     ASSERT_FALSE(rejects(sA, A, sB, B, 0.0))
-        << "pair " << i << " alpha " << alphas[i % 7] << ", " << alphas[(i / 7) % 7];
+        << "pair " << i << " alpha " << sA.aspect_ratio() << ", " << sB.aspect_ratio();
   }
   EXPECT_GT(touching, 99000);
 
