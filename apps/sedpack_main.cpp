@@ -397,6 +397,18 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   run->add_option("--resume", resume, "Continue the run in DIR from its checkpoint");
   run->add_option("--set", sets, "Override a config key: --set fluid.viscosity=0.5 (repeatable)");
   run->add_flag("-q,--quiet", quiet, "No progress line");
+  run->footer(
+      "Config keys and their defaults (`sedpack keys` for the meaning and range of each; "
+      "docs/CONFIG.md):\n" +
+      config_keys_brief());
+
+  std::vector<std::string> keys_only;
+  bool keys_markdown = false;
+  auto* keys = app.add_subcommand(
+      "keys", "List the config keys: default, unit, allowed values and meaning (docs/CONFIG.md)");
+  keys->add_option("key", keys_only, "Only these keys (dotted: fluid.viscosity)");
+  keys->add_flag("--markdown", keys_markdown,
+                 "The Markdown table of docs/CONFIG.md, \"Keys\", instead");
 
   auto* analyze = app.add_subcommand("analyze", "Analyse a saved state (a particles.csv)");
   analyze->add_option("particles", csv, "particles.csv to analyse")->required();
@@ -466,6 +478,10 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
     if (*run) {
       die_with_parent();
       return cmd_run(config, out, run->get_option("--out")->count() > 0, resume, sets, quiet);
+    }
+    if (*keys) {
+      std::cout << (keys_markdown ? config_keys_markdown() : config_keys_text(keys_only));
+      return 0;
     }
     if (*analyze) return cmd_analyze(csv, config, analyze_out, sets, quiet);
     if (*sweep) {

@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "cli_harness.hpp"
+#include "sedpack/config/config.hpp"
 
 namespace sedpack::regression {
 namespace {
@@ -52,6 +53,24 @@ TEST(CliErrors, BadOverridesAreNamed) {
                   {"--set run.threadz=2", "run.threadz"});
   expect_rejected(tmp, tiny_config() + run_section(10), {"run.max_steps=-5"},
                   {"run.max_steps", "[0, inf)"});
+}
+
+// `sedpack keys --markdown` prints the key table of docs/CONFIG.md; `sedpack keys KEY` one key;
+// an unknown key is bad input (exit 2) with the closest key named.
+TEST(CliErrors, KeysListsTheKeyTableAndNamesAnUnknownKey) {
+  TempDir tmp;
+  const Outcome md = sedpack(tmp, {"keys", "--markdown"});
+  EXPECT_EQ(md.code, 0) << md.err;
+  EXPECT_EQ(md.out, sedpack::config_keys_markdown());
+  const Outcome one = sedpack(tmp, {"keys", "contact.friction"});
+  EXPECT_EQ(one.code, 0) << one.err;
+  EXPECT_EQ(one.out.rfind("contact.friction = 1000  [–]  allowed: [0, inf)\n", 0), 0u) << one.out;
+  const Outcome bad = sedpack(tmp, {"keys", "contact.fricton"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("did you mean 'contact.friction'"), std::string::npos) << bad.err;
+  const Outcome help = sedpack(tmp, {"run", "--help"});
+  EXPECT_EQ(help.code, 0);
+  EXPECT_NE(help.out.find("fluid.viscosity"), std::string::npos) << help.out;
 }
 
 TEST(CliErrors, MissingConfigFileIsNamed) {

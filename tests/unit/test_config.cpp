@@ -2,6 +2,7 @@
 // overrides, exact TOML round trip, CSV path resolution, JSON output and the key list.
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <toml++/toml.h>
 #include <unistd.h>
 
 #include <bit>
@@ -10,11 +11,13 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "sedpack/config/config.hpp"
+#include "sedpack/config/key_table.hpp"
 
 using namespace sedpack;
 namespace fs = std::filesystem;
@@ -604,5 +607,107 @@ TEST(Config, EveryKeyIsSettableWrittenAndDocumented) {
     // Setting the key to a value of the wrong kind (a table) fails naming it.
     const std::string msg = error_of("", {key + "={x = 1}"});
     EXPECT_NE(msg.find(key), std::string::npos) << msg;
+  }
+}
+
+// docs/CONFIG.md's key table is the output of `sedpack keys --markdown`: the same rows, in the
+// same order, with the same text (regenerate it with that command after changing key_table.cpp).
+TEST(Config, ConfigMdKeyTableIsTheKeyTable) {
+  std::ifstream doc_in(fs::path(SEDPACK_SOURCE_DIR) / "docs" / "CONFIG.md");
+  std::vector<std::string> doc_rows;
+  bool in_table = false;
+  for (std::string line; std::getline(doc_in, line);) {
+    if (line.rfind("| key | meaning", 0) == 0) in_table = true;
+    if (in_table && line.rfind('|', 0) != 0) break;
+    if (in_table) doc_rows.push_back(line);
+  }
+  std::vector<std::string> rows;
+  std::istringstream gen(config_keys_markdown());
+  for (std::string line; std::getline(gen, line);) rows.push_back(line);
+  ASSERT_EQ(rows.size(), config_keys().size() + 2);  // header, separator, one row per key
+  ASSERT_EQ(doc_rows.size(), rows.size()) << "docs/CONFIG.md has another number of key rows";
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(doc_rows[i], rows[i]) << "docs/CONFIG.md key table, row " << i;
+  }
+}
+
+// The default column of the key table reads back, through --set, to the params.hpp default: the
+// documented default is the one the engine runs with.
+TEST(Config, KeyTableDefaultsReadBackToTheParamsDefaults) {
+  const std::string defaults = config_to_toml(Config{});
+  for (const auto& d : config_key_docs()) {
+    if (d.default_value == "omitted") {
+      EXPECT_EQ(d.key, "analysis.slab");
+      continue;
+    }
+    std::string value = d.default_value;
+    std::erase(value, '`');
+    Config c = parse_config("", "t.toml", {}, {d.key + "=" + value});
+    EXPECT_EQ(config_to_toml(c), defaults) << d.key << " = " << value;
+    // Every row has its text: a meaning, an allowed range, a source of the default.
+    EXPECT_FALSE(d.meaning.empty() || d.allowed.empty() || d.source.empty() || d.unit.empty())
+        << d.key;
+  }
+}
+
+// Perturbing one key's value by one step of its own kind changes exactly that key in the echo:
+// the table's reader and writers address the same member for every key.
+TEST(Config, EachKeyTableRowReadsAndWritesItsOwnMember) {
+  const nlohmann::json base = config_to_json(Config{});
+  const std::map<std::string, std::string> changed = {
+      {"domain.base", "\"floor\""},
+      {"particles.initial", "\"random\""},
+      {"particles.size_distribution", "\"lognormal\""},
+      {"particles.sizes", "[1.0]"},
+      {"particles.size_fractions", "[1.0]"},
+      {"fluid.model", "\"stokes\""},
+      {"fluid.drag_area", "\"equivalent\""},
+      {"fluid.top_boundary", "\"open\""},
+      {"fluid.voidage", "\"di_felice\""},
+      {"run.time_step", "1e-5"},
+      {"run.sleep", "true"},
+      {"run.multirate", "true"},
+      {"analysis.slab", "[0.01, 0.02]"},
+  };
+  const auto get = [](const nlohmann::json& j, const std::string& key) {
+    const std::string s = key.substr(0, key.find('.'));
+    const std::string l = key.substr(key.find('.') + 1);
+    return j.contains(s) && j.at(s).contains(l) ? j.at(s).at(l) : nlohmann::json();
+  };
+  for (const auto& key : config_keys()) {
+    std::string value;
+    if (auto it = changed.find(key); it != changed.end()) {
+      value = it->second;
+    } else if (get(base, key).is_number_integer() || get(base, key).is_number_unsigned()) {
+      value = std::to_string(get(base, key).get<std::int64_t>() + 1);
+    } else {
+      const double v = get(base, key).get<double>();
+      value = fmt::format("{}", v > 0.0 ? 0.75 * v : 0.0625);
+    }
+    // Apply to a default Config without the cross-checks' say: the member is what is checked.
+    Config c;
+    config_detail::find_key(key)->read(*config_detail::find_key(key), c,
+                                       *toml::parse("v = " + value).get("v"),
+                                       config_detail::Site{"t", fs::current_path()});
+    const nlohmann::json j = config_to_json(c);
+    for (const auto& other : config_keys()) {
+      const bool same = get(j, other) == get(base, other);
+      if (other == key && key != "particles.initial") {
+        EXPECT_FALSE(same) << key << " = " << value << " did not change its own value";
+      } else if (other != key) {
+        EXPECT_TRUE(same) << key << " = " << value << " changed " << other;
+      }
+    }
+  }
+}
+
+TEST(Config, KeysListingNamesAnUnknownKey) {
+  EXPECT_NE(config_keys_text({"fluid.viscosity"}).find("[Pa s]"), std::string::npos);
+  try {
+    (void)config_keys_text({"fluid.visc"});
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("did you mean 'fluid.viscosity'"), std::string::npos)
+        << e.what();
   }
 }

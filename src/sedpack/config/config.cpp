@@ -3,8 +3,9 @@
 // Flow of parse_config: TOML text -> toml::table (syntax errors carry line:column) -> the `--set`
 // overrides are parsed into single nodes -> every file key that no override replaces is applied
 // to a default Config, then every override in order -> cross-checks between keys. Each key is
-// converted and range-checked by one function (apply_key), so the file, --set and apply_override
-// all follow the same rules and produce the same messages.
+// converted and range-checked by its row of the key table (key_table.cpp), so the file, --set and
+// apply_override all follow the same rules and produce the same messages, and the JSON and TOML
+// echo write what the table reads.
 #include "sedpack/config/config.hpp"
 
 #include <fmt/format.h>
@@ -22,6 +23,8 @@
 #include <sstream>
 #include <utility>
 
+#include "sedpack/config/key_table.hpp"
+#include "sedpack/config/toml_values.hpp"
 #include "sedpack/fluid/stokes.hpp"
 #include "sedpack/geometry/spheroid.hpp"
 #include "sedpack/setup/size_distribution.hpp"
@@ -30,11 +33,7 @@ namespace sedpack {
 namespace {
 
 namespace fs = std::filesystem;
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr std::int64_t kInt64Max = std::numeric_limits<std::int64_t>::max();
-constexpr std::int64_t kIntMax = std::numeric_limits<int>::max();
-constexpr std::int64_t kMaxThreads = 1024;
+using namespace config_detail;
 
 // Plausibility bounds (plausibility_check; docs/CONFIG.md).
 constexpr double kMinEquivalentRadius = 1e-6;  // [m]
@@ -44,409 +43,15 @@ constexpr double kMaxProfileBinsOverColumn = 1e6;
 constexpr std::array<std::string_view, 7> kSections = {"domain", "particles", "contact", "fluid",
                                                        "run",    "analysis",  "output"};
 
-// Where a value came from: "config.toml:7" or "--set key=value", and the directory a relative
-// CSV path in that value is resolved against.
-struct Site {
-  std::string where;
-  fs::path base_dir;
-};
-
-[[noreturn]] void fail(const Site& site, const std::string& message) {
-  throw ConfigError(fmt::format("{}: {}", site.where, message));
-}
-
-// ----------------------------------------------------------------------------------------------
-// Ranges and their text ("(0, 1]", "[0, inf)")
-// ----------------------------------------------------------------------------------------------
-
-struct Interval {
-  double lo;
-  bool lo_closed;
-  double hi;
-  bool hi_closed;
-};
-
-constexpr Interval kPositive{0.0, false, kInf, false};
-constexpr Interval kNonNegative{0.0, true, kInf, false};
-constexpr Interval kUnitOpenClosed{0.0, false, 1.0, true};
-constexpr Interval kUnitClosed{0.0, true, 1.0, true};
-/// particles.aspect_ratio: prolate below 1, oblate above, the contact solver tested over it.
-constexpr Interval kAspectRatio{0.0, false, 5.0, true};
-/// particles.size_spread: sigma of ln r (lognormal) or the relative half-width (uniform, < 1).
-constexpr Interval kSizeSpread{0.0, true, 1.0, true};
-/// particles.sizes: factors of particles.equivalent_radius.
-constexpr Interval kSizeFactor{0.0, false, 10.0, true};
-
-std::string bound_text(double v) {
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return fmt::format("{}", v);
-}
-
-std::string interval_text(const Interval& r) {
-  return fmt::format("{}{}, {}{}", r.lo_closed ? '[' : '(', bound_text(r.lo), bound_text(r.hi),
-                     r.hi_closed ? ']' : ')');
-}
-
-bool inside(double v, const Interval& r) {
-  const bool lo_ok = r.lo_closed ? v >= r.lo : v > r.lo;
-  const bool hi_ok = r.hi_closed ? v <= r.hi : v < r.hi;
-  return lo_ok && hi_ok;
-}
-
-std::string int_interval_text(std::int64_t lo, std::int64_t hi) {
-  if (hi == kInt64Max) return fmt::format("[{}, inf)", lo);
-  return fmt::format("[{}, {}]", lo, hi);
-}
-
-// ----------------------------------------------------------------------------------------------
-// Node conversion helpers
-// ----------------------------------------------------------------------------------------------
-
-std::string describe(const toml::node& n) {
-  switch (n.type()) {
-    case toml::node_type::string:
-      return fmt::format("string \"{}\"", n.as_string()->get());
-    case toml::node_type::integer:
-      return fmt::format("integer {}", n.as_integer()->get());
-    case toml::node_type::floating_point:
-      return fmt::format("floating-point number {}", n.as_floating_point()->get());
-    case toml::node_type::boolean:
-      return fmt::format("boolean {}", n.as_boolean()->get());
-    case toml::node_type::array:
-      return "an array";
-    case toml::node_type::table:
-      return "a table";
-    default:
-      return "a date/time";
-  }
-}
-
-// A number (integers accepted and converted), finite, inside `range`.
-double read_number(const toml::node& n, const std::string& key, const Site& site,
-                   const Interval& range, std::string_view unit) {
-  double v = 0.0;
-  if (const auto* d = n.as_floating_point()) {
-    v = d->get();
-  } else if (const auto* i = n.as_integer()) {
-    v = static_cast<double>(i->get());
-  } else {
-    fail(site, fmt::format("{} must be a number{}, got {}", key,
-                           unit.empty() ? std::string() : fmt::format(" [{}]", unit), describe(n)));
-  }
-  if (!std::isfinite(v)) {
-    fail(site, fmt::format("{} = {} is not a finite number; allowed range {}", key, v,
-                           interval_text(range)));
-  }
-  if (!inside(v, range)) {
-    fail(site, fmt::format("{} = {} is out of range {}", key, v, interval_text(range)));
-  }
-  return v;
-}
-
-// An integer (a floating-point value is rejected even when it is whole), inside [lo, hi].
-std::int64_t read_integer(const toml::node& n, const std::string& key, const Site& site,
-                          std::int64_t lo, std::int64_t hi) {
-  const auto* i = n.as_integer();
-  if (i == nullptr) {
-    fail(site, fmt::format("{} must be an integer, got {}", key, describe(n)));
-  }
-  const std::int64_t v = i->get();
-  if (v < lo || v > hi) {
-    fail(site, fmt::format("{} = {} is out of range {}", key, v, int_interval_text(lo, hi)));
-  }
-  return v;
-}
-
-bool read_bool(const toml::node& n, const std::string& key, const Site& site) {
-  const auto* b = n.as_boolean();
-  if (b == nullptr) fail(site, fmt::format("{} must be true or false, got {}", key, describe(n)));
-  return b->get();
-}
-
-const std::string& read_string(const toml::node& n, const std::string& key, const Site& site) {
-  const auto* s = n.as_string();
-  if (s == nullptr) fail(site, fmt::format("{} must be a string, got {}", key, describe(n)));
-  return s->get();
-}
-
-template <class E>
-E read_choice(const toml::node& n, const std::string& key, const Site& site,
-              std::initializer_list<std::pair<std::string_view, E>> choices) {
-  std::string allowed;
-  for (const auto& c : choices) {
-    allowed += fmt::format("{}\"{}\"", allowed.empty() ? "" : " | ", c.first);
-  }
-  const auto* s = n.as_string();
-  if (s == nullptr) {
-    fail(site, fmt::format("{} must be one of {}, got {}", key, allowed, describe(n)));
-  }
-  for (const auto& c : choices) {
-    if (s->get() == c.first) return c.second;
-  }
-  fail(site,
-       fmt::format("{} = \"{}\" is not allowed; it must be one of {}", key, s->get(), allowed));
-}
-
-// ----------------------------------------------------------------------------------------------
-// Enum names
-// ----------------------------------------------------------------------------------------------
-
-std::string_view base_name(BaseKind b) {
-  return b == BaseKind::Floor ? "floor" : "random_layer";
-}
-std::string_view model_name(FluidModel m) {
-  return m == FluidModel::Stokes ? "stokes" : "quiescent";
-}
-std::string_view drag_area_name(DragArea d) {
-  return d == DragArea::Equivalent ? "equivalent" : "projected";
-}
-std::string_view top_name(FluidTop t) {
-  return t == FluidTop::Open ? "open" : "lid";
-}
-std::string_view voidage_name(Voidage v) {
-  return v == Voidage::DiFelice ? "di_felice" : "none";
-}
-std::string_view size_distribution_name(SizeDistribution d) {
-  switch (d) {
-    case SizeDistribution::Lognormal:
-      return "lognormal";
-    case SizeDistribution::Uniform:
-      return "uniform";
-    case SizeDistribution::Discrete:
-      return "discrete";
-    case SizeDistribution::Monodisperse:
-      break;
-  }
-  return "monodisperse";
-}
-
-// An array of numbers (empty: none), each in `range`; elements are named key[i] in messages.
-std::vector<double> read_number_list(const toml::node& n, const std::string& key, const Site& site,
-                                     const Interval& range) {
-  const auto* arr = n.as_array();
-  if (arr == nullptr)
-    fail(site, fmt::format("{} must be an array of numbers, got {}", key, describe(n)));
-  std::vector<double> out;
-  for (std::size_t k = 0; k < arr->size(); ++k) {
-    out.push_back(read_number(*arr->get(k), fmt::format("{}[{}]", key, k), site, range, ""));
-  }
-  return out;
-}
-
-// ----------------------------------------------------------------------------------------------
-// The keys
-// ----------------------------------------------------------------------------------------------
-
-// particles.initial: "random", or a CSV file that must exist. Relative paths are resolved against
-// the site's base directory and stored absolute, so a checkpoint or a sweep case directory can be
-// read from anywhere.
-std::string resolve_initial(const toml::node& n, const std::string& key, const Site& site) {
-  const std::string& text = read_string(n, key, site);
-  if (text == "random") return text;
-  if (text.empty()) {
-    fail(site, fmt::format("{} is empty; it must be \"random\", the path of a particles.csv or "
-                           "of a LAMMPS data file (.data)",
-                           key));
-  }
-  fs::path p(text);
-  if (p.is_relative()) p = site.base_dir / p;
-  p = fs::absolute(p).lexically_normal();
-  std::error_code ec;
-  if (!fs::is_regular_file(p, ec)) {
-    // docs/CONFIG.md, "Notes": a path from --set is relative to the current directory, one in
-    // a file to that file's directory.
-    const bool from_set = site.where.rfind("--set ", 0) == 0;
-    fail(site, fmt::format("{} = \"{}\": the file {} does not exist (it must be \"random\", a "
-                           "particles.csv or a LAMMPS data file; a relative path is resolved "
-                           "against {}, {})",
-                           key, text, p.string(),
-                           from_set ? "the current directory" : "the config file's directory",
-                           site.base_dir.string()));
-  }
-  return p.string();
-}
-
 void apply_key(Config& c, const std::string& key, const toml::node& n, const Site& site) {
-  // [domain]
-  if (key == "domain.width") {
-    c.domain.width = read_number(n, key, site, kPositive, "m");
-  } else if (key == "domain.height") {
-    c.domain.height = read_number(n, key, site, kPositive, "m");
-  } else if (key == "domain.base") {
-    c.domain.base = read_choice<BaseKind>(
-        n, key, site, {{"random_layer", BaseKind::RandomLayer}, {"floor", BaseKind::Floor}});
-    // [particles]
-  } else if (key == "particles.count") {
-    c.particles.count = read_integer(n, key, site, 0, kInt64Max);
-  } else if (key == "particles.equivalent_radius") {
-    c.particles.equivalent_radius = read_number(n, key, site, kPositive, "m");
-  } else if (key == "particles.aspect_ratio") {
-    c.particles.aspect_ratio = read_number(n, key, site, kAspectRatio, "");
-  } else if (key == "particles.density") {
-    c.particles.density = read_number(n, key, site, kPositive, "kg/m^3");
-  } else if (key == "particles.initial") {
-    c.particles.initial = resolve_initial(n, key, site);
-  } else if (key == "particles.size_distribution") {
-    c.particles.size_distribution =
-        read_choice<SizeDistribution>(n, key, site,
-                                      {{"monodisperse", SizeDistribution::Monodisperse},
-                                       {"lognormal", SizeDistribution::Lognormal},
-                                       {"uniform", SizeDistribution::Uniform},
-                                       {"discrete", SizeDistribution::Discrete}});
-  } else if (key == "particles.size_spread") {
-    c.particles.size_spread = read_number(n, key, site, kSizeSpread, "");
-  } else if (key == "particles.sizes") {
-    c.particles.sizes = read_number_list(n, key, site, kSizeFactor);
-  } else if (key == "particles.size_fractions") {
-    c.particles.size_fractions = read_number_list(n, key, site, kUnitOpenClosed);
-  } else if (key == "particles.mixture_fraction") {
-    c.particles.mixture_fraction = read_number(n, key, site, kUnitClosed, "");
-  } else if (key == "particles.mixture_aspect_ratio") {
-    c.particles.mixture_aspect_ratio = read_number(n, key, site, kAspectRatio, "");
-    // [contact]
-  } else if (key == "contact.normal_stiffness") {
-    c.contact.normal_stiffness = read_number(n, key, site, kPositive, "N/m");
-  } else if (key == "contact.restitution") {
-    c.contact.restitution = read_number(n, key, site, kUnitOpenClosed, "");
-  } else if (key == "contact.friction") {
-    c.contact.friction = read_number(n, key, site, kNonNegative, "");
-  } else if (key == "contact.tangential_stiffness_ratio") {
-    c.contact.tangential_stiffness_ratio = read_number(n, key, site, kNonNegative, "");
-    // [fluid]
-  } else if (key == "fluid.model") {
-    c.fluid.model = read_choice<FluidModel>(
-        n, key, site, {{"quiescent", FluidModel::Quiescent}, {"stokes", FluidModel::Stokes}});
-  } else if (key == "fluid.density") {
-    c.fluid.density = read_number(n, key, site, kNonNegative, "kg/m^3");
-  } else if (key == "fluid.viscosity") {
-    c.fluid.viscosity = read_number(n, key, site, kNonNegative, "Pa s");
-  } else if (key == "fluid.gravity") {
-    c.fluid.gravity = read_number(n, key, site, kNonNegative, "m/s^2");
-  } else if (key == "fluid.drag_area") {
-    c.fluid.drag_area = read_choice<DragArea>(
-        n, key, site, {{"projected", DragArea::Projected}, {"equivalent", DragArea::Equivalent}});
-  } else if (key == "fluid.cell_size") {
-    c.fluid.cell_size = read_number(n, key, site, kNonNegative, "m");
-  } else if (key == "fluid.column_height") {
-    c.fluid.column_height = read_number(n, key, site, kNonNegative, "m");
-  } else if (key == "fluid.top_boundary") {
-    c.fluid.top =
-        read_choice<FluidTop>(n, key, site, {{"lid", FluidTop::Lid}, {"open", FluidTop::Open}});
-  } else if (key == "fluid.voidage") {
-    c.fluid.voidage = read_choice<Voidage>(
-        n, key, site, {{"none", Voidage::None}, {"di_felice", Voidage::DiFelice}});
-  } else if (key == "fluid.coupling_interval") {
-    c.fluid.coupling_interval = read_integer(n, key, site, 0, 1'000'000);
-  } else if (key == "fluid.solver_tolerance") {
-    c.fluid.solver_tolerance = read_number(n, key, site, Interval{0.0, false, 1e-2, true}, "");
-  } else if (key == "fluid.solver_max_iterations") {
-    c.fluid.solver_max_iterations = read_integer(n, key, site, 1, 1'000'000);
-  } else if (key == "fluid.smoothing") {
-    c.fluid.smoothing = read_integer(n, key, site, 0, 100);
-    // [run]
-  } else if (key == "run.seed") {
-    // TOML integers are signed 64-bit, so the seed range is [0, 2^63 - 1].
-    c.run.seed = static_cast<std::uint64_t>(read_integer(n, key, site, 0, kInt64Max));
-  } else if (key == "run.max_time") {
-    c.run.max_time = read_number(n, key, site, kPositive, "s");
-  } else if (key == "run.max_steps") {
-    c.run.max_steps = read_integer(n, key, site, 0, kInt64Max);
-  } else if (key == "run.time_step") {
-    if (const auto* s = n.as_string()) {
-      if (s->get() != "auto") {
-        fail(site, fmt::format("{} = \"{}\" is not allowed; it must be \"auto\" or a number of "
-                               "seconds in (0, inf)",
-                               key, s->get()));
-      }
-      c.run.time_step = 0.0;
-    } else if (n.is_number()) {
-      // 0 is how "auto" is stored, but as input it is refused: it reads like a mistake (a unit
-      // slip, an unset variable), and docs/CONFIG.md asks for the word.
-      const auto v = n.value<double>();
-      if (v && *v == 0.0) {
-        fail(site, fmt::format("{} = 0 is not a time step; for the automatic one (t_c / "
-                               "run.steps_per_collision) write \"auto\", otherwise a number of "
-                               "seconds in (0, inf)",
-                               key));
-      }
-      c.run.time_step = read_number(n, key, site, kPositive, "s");
-    } else {
-      fail(site, fmt::format("{} must be \"auto\" or a number of seconds in (0, inf), got {}", key,
-                             describe(n)));
-    }
-  } else if (key == "run.steps_per_collision") {
-    c.run.steps_per_collision = static_cast<int>(read_integer(n, key, site, 5, kIntMax));
-  } else if (key == "run.threads") {
-    // More threads than any machine sedpack runs on has cores (libgomp cannot start 1e5).
-    c.run.threads = static_cast<int>(read_integer(n, key, site, 0, kMaxThreads));
-  } else if (key == "run.skin") {
-    c.run.skin = read_number(n, key, site, kPositive, "fraction of r_v");
-  } else if (key == "run.settle_force_ratio") {
-    c.run.settle_force_ratio = read_number(n, key, site, kPositive, "");
-  } else if (key == "run.settle_torque_ratio") {
-    c.run.settle_torque_ratio = read_number(n, key, site, kPositive, "");
-  } else if (key == "run.settle_speed") {
-    c.run.settle_speed = read_number(n, key, site, kPositive, "m/s");
-  } else if (key == "run.settle_time") {
-    c.run.settle_time = read_number(n, key, site, kPositive, "s");
-  } else if (key == "run.checkpoint_interval") {
-    c.run.checkpoint_interval = read_number(n, key, site, kPositive, "s of wall time");
-  } else if (key == "run.sleep") {
-    c.run.sleep = read_bool(n, key, site);
-  } else if (key == "run.sleep_speed") {
-    c.run.sleep_speed = read_number(n, key, site, kPositive, "m/s");
-  } else if (key == "run.sleep_force_ratio") {
-    c.run.sleep_force_ratio = read_number(n, key, site, kPositive, "");
-  } else if (key == "run.sleep_wake_ratio") {
-    c.run.sleep_wake_ratio = read_number(n, key, site, kPositive, "");
-  } else if (key == "run.sleep_time") {
-    c.run.sleep_time = read_number(n, key, site, kPositive, "s");
-  } else if (key == "run.multirate") {
-    c.run.multirate = read_bool(n, key, site);
-  } else if (key == "run.multirate_steps") {
-    c.run.multirate_steps = read_integer(n, key, site, 2, 100000);
-    // [analysis]
-  } else if (key == "analysis.slab_thickness") {
-    c.analysis.slab_thickness = read_number(n, key, site, kPositive, "m");
-  } else if (key == "analysis.slab") {
-    // "auto" (only useful from --set, to undo an explicit slab) or [z_lo, z_hi] with z_lo < z_hi.
-    if (const auto* s = n.as_string(); s != nullptr && s->get() == "auto") {
-      c.analysis.slab.reset();
-      return;
-    }
-    const auto* arr = n.as_array();
-    if (arr == nullptr || arr->size() != 2) {
-      fail(site, fmt::format("{} must be an array of two numbers [z_lo, z_hi] in m, got {}{}", key,
-                             describe(n),
-                             arr != nullptr ? fmt::format(" of {} elements", arr->size()) : ""));
-    }
-    const Interval any{-kInf, false, kInf, false};
-    const double lo = read_number(*arr->get(0), key + "[0]", site, any, "m");
-    const double hi = read_number(*arr->get(1), key + "[1]", site, any, "m");
-    if (!(lo < hi)) {
-      fail(site, fmt::format("{} = [{}, {}] is not allowed: it must be [z_lo, z_hi] with "
-                             "z_lo < z_hi",
-                             key, lo, hi));
-    }
-    c.analysis.slab = std::array<double, 2>{lo, hi};
-  } else if (key == "analysis.profile_bin") {
-    c.analysis.profile_bin = read_number(n, key, site, kPositive, "m");
-  } else if (key == "analysis.rattler_contacts") {
-    c.analysis.rattler_contacts = static_cast<int>(read_integer(n, key, site, 0, kIntMax));
-    // [output]
-  } else if (key == "output.frame_interval") {
-    c.output.frame_interval = read_number(n, key, site, kNonNegative, "s");
-  } else if (key == "output.series_interval") {
-    c.output.series_interval = read_number(n, key, site, kPositive, "s");
-  } else {
-    // config_keys() and this function list the same keys; reaching here is a programming error.
-    throw std::logic_error("sedpack config: key " + key + " has no parser");
-  }
+  const KeySpec* spec = find_key(key);
+  // Every caller checks is_key first; reaching here is a programming error.
+  if (spec == nullptr) throw std::logic_error("sedpack config: key " + key + " has no parser");
+  spec->read(*spec, c, n, site);
 }
 
 bool is_key(std::string_view key) {
-  const auto& keys = config_keys();
-  return std::find(keys.begin(), keys.end(), key) != keys.end();
+  return find_key(key) != nullptr;
 }
 
 // ----------------------------------------------------------------------------------------------
@@ -709,7 +314,7 @@ void plausibility_check(const Config& c, const Spheroid& shape, const Site& site
 }
 
 void check_size_distribution(const ParticleParams& p, const Site& site) {
-  const std::string_view name = size_distribution_name(p.size_distribution);
+  const std::string_view name = choice_name(p.size_distribution);
   const bool discrete = p.size_distribution == SizeDistribution::Discrete;
   const bool spread = p.size_distribution == SizeDistribution::Lognormal ||
                       p.size_distribution == SizeDistribution::Uniform;
@@ -829,35 +434,6 @@ Site site_for(const std::map<std::string, Site>& sites, std::initializer_list<co
   return fallback;
 }
 
-// ----------------------------------------------------------------------------------------------
-// TOML writing
-// ----------------------------------------------------------------------------------------------
-
-// Shortest text that reads back to the same double; always a TOML float (never an integer).
-std::string toml_double(double v) {
-  std::string s = fmt::format("{}", v);
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-  return s;
-}
-
-std::string toml_string(std::string_view s) {
-  std::string out = "\"";
-  for (const char ch : s) {
-    const auto u = static_cast<unsigned char>(ch);
-    if (ch == '"') {
-      out += "\\\"";
-    } else if (ch == '\\') {
-      out += "\\\\";
-    } else if (u < 0x20 || u == 0x7f) {
-      out += fmt::format("\\u{:04X}", static_cast<unsigned>(u));
-    } else {
-      out += ch;
-    }
-  }
-  out += '"';
-  return out;
-}
-
 }  // namespace
 
 // ------------------------------------------------------------------------------------------------
@@ -865,64 +441,11 @@ std::string toml_string(std::string_view s) {
 // ------------------------------------------------------------------------------------------------
 
 const std::vector<std::string>& config_keys() {
-  static const std::vector<std::string> keys = {
-      "domain.width",
-      "domain.height",
-      "domain.base",
-      "particles.count",
-      "particles.equivalent_radius",
-      "particles.aspect_ratio",
-      "particles.density",
-      "particles.initial",
-      "particles.size_distribution",
-      "particles.size_spread",
-      "particles.sizes",
-      "particles.size_fractions",
-      "particles.mixture_fraction",
-      "particles.mixture_aspect_ratio",
-      "contact.normal_stiffness",
-      "contact.restitution",
-      "contact.friction",
-      "contact.tangential_stiffness_ratio",
-      "fluid.model",
-      "fluid.density",
-      "fluid.viscosity",
-      "fluid.gravity",
-      "fluid.drag_area",
-      "fluid.cell_size",
-      "fluid.column_height",
-      "fluid.top_boundary",
-      "fluid.voidage",
-      "fluid.coupling_interval",
-      "fluid.solver_tolerance",
-      "fluid.solver_max_iterations",
-      "fluid.smoothing",
-      "run.seed",
-      "run.max_time",
-      "run.max_steps",
-      "run.time_step",
-      "run.steps_per_collision",
-      "run.threads",
-      "run.skin",
-      "run.settle_force_ratio",
-      "run.settle_torque_ratio",
-      "run.settle_speed",
-      "run.settle_time",
-      "run.checkpoint_interval",
-      "run.sleep",
-      "run.sleep_speed",
-      "run.sleep_force_ratio",
-      "run.sleep_wake_ratio",
-      "run.sleep_time",
-      "run.multirate",
-      "run.multirate_steps",
-      "analysis.slab_thickness",
-      "analysis.slab",
-      "analysis.profile_bin",
-      "analysis.rattler_contacts",
-      "output.frame_interval",
-      "output.series_interval",
-  };
+  static const std::vector<std::string> keys = [] {
+    std::vector<std::string> out;
+    for (const auto& k : key_table()) out.push_back(k.key);
+    return out;
+  }();
   return keys;
 }
 
@@ -1019,67 +542,10 @@ void apply_override(Config& config, const std::string& key_equals_value) {
 
 nlohmann::json config_to_json(const Config& c) {
   nlohmann::json j;
-  j["domain"] = {
-      {"width", c.domain.width}, {"height", c.domain.height}, {"base", base_name(c.domain.base)}};
-  j["particles"] = {{"count", c.particles.count},
-                    {"equivalent_radius", c.particles.equivalent_radius},
-                    {"aspect_ratio", c.particles.aspect_ratio},
-                    {"density", c.particles.density},
-                    {"initial", c.particles.initial},
-                    {"size_distribution", size_distribution_name(c.particles.size_distribution)},
-                    {"size_spread", c.particles.size_spread},
-                    {"sizes", c.particles.sizes},
-                    {"size_fractions", c.particles.size_fractions},
-                    {"mixture_fraction", c.particles.mixture_fraction},
-                    {"mixture_aspect_ratio", c.particles.mixture_aspect_ratio}};
-  j["contact"] = {{"normal_stiffness", c.contact.normal_stiffness},
-                  {"restitution", c.contact.restitution},
-                  {"friction", c.contact.friction},
-                  {"tangential_stiffness_ratio", c.contact.tangential_stiffness_ratio}};
-  j["fluid"] = {{"model", model_name(c.fluid.model)},
-                {"density", c.fluid.density},
-                {"viscosity", c.fluid.viscosity},
-                {"gravity", c.fluid.gravity},
-                {"drag_area", drag_area_name(c.fluid.drag_area)},
-                {"cell_size", c.fluid.cell_size},
-                {"column_height", c.fluid.column_height},
-                {"top_boundary", top_name(c.fluid.top)},
-                {"voidage", voidage_name(c.fluid.voidage)},
-                {"coupling_interval", c.fluid.coupling_interval},
-                {"solver_tolerance", c.fluid.solver_tolerance},
-                {"solver_max_iterations", c.fluid.solver_max_iterations},
-                {"smoothing", c.fluid.smoothing}};
-  nlohmann::json run = {{"seed", c.run.seed},
-                        {"max_time", c.run.max_time},
-                        {"max_steps", c.run.max_steps},
-                        {"steps_per_collision", c.run.steps_per_collision},
-                        {"threads", c.run.threads},
-                        {"skin", c.run.skin},
-                        {"settle_force_ratio", c.run.settle_force_ratio},
-                        {"settle_torque_ratio", c.run.settle_torque_ratio},
-                        {"settle_speed", c.run.settle_speed},
-                        {"settle_time", c.run.settle_time},
-                        {"checkpoint_interval", c.run.checkpoint_interval},
-                        {"sleep", c.run.sleep},
-                        {"sleep_speed", c.run.sleep_speed},
-                        {"sleep_force_ratio", c.run.sleep_force_ratio},
-                        {"sleep_wake_ratio", c.run.sleep_wake_ratio},
-                        {"sleep_time", c.run.sleep_time},
-                        {"multirate", c.run.multirate},
-                        {"multirate_steps", c.run.multirate_steps}};
-  if (c.run.time_step == 0.0) {
-    run["time_step"] = "auto";
-  } else {
-    run["time_step"] = c.run.time_step;
+  for (const auto& k : key_table()) {
+    nlohmann::json v = k.json(c);
+    if (!v.is_null()) j[std::string(k.section())][std::string(k.leaf())] = std::move(v);
   }
-  j["run"] = std::move(run);
-  nlohmann::json analysis = {{"slab_thickness", c.analysis.slab_thickness},
-                             {"profile_bin", c.analysis.profile_bin},
-                             {"rattler_contacts", c.analysis.rattler_contacts}};
-  if (c.analysis.slab) analysis["slab"] = {(*c.analysis.slab)[0], (*c.analysis.slab)[1]};
-  j["analysis"] = std::move(analysis);
-  j["output"] = {{"frame_interval", c.output.frame_interval},
-                 {"series_interval", c.output.series_interval}};
   return j;
 }
 
@@ -1089,81 +555,16 @@ std::string config_to_toml(const Config& c) {
     throw ConfigError(fmt::format("run.seed = {} cannot be written to TOML (largest is {})",
                                   c.run.seed, kInt64Max));
   }
-  std::string t;
-  auto line = [&t](std::string_view key, const std::string& value) {
-    t += fmt::format("{} = {}\n", key, value);
-  };
-  auto num = [](double v) { return toml_double(v); };
-  t += "# sedpack configuration, every key resolved (written by sedpack)\n\n[domain]\n";
-  line("width", num(c.domain.width));
-  line("height", num(c.domain.height));
-  line("base", toml_string(base_name(c.domain.base)));
-  t += "\n[particles]\n";
-  line("count", fmt::format("{}", c.particles.count));
-  line("equivalent_radius", num(c.particles.equivalent_radius));
-  line("aspect_ratio", num(c.particles.aspect_ratio));
-  line("density", num(c.particles.density));
-  line("initial", toml_string(c.particles.initial));
-  line("size_distribution", toml_string(size_distribution_name(c.particles.size_distribution)));
-  line("size_spread", num(c.particles.size_spread));
-  const auto list = [&num](const std::vector<double>& v) {
-    std::string s = "[";
-    for (std::size_t k = 0; k < v.size(); ++k) s += (k ? ", " : "") + num(v[k]);
-    return s + "]";
-  };
-  line("sizes", list(c.particles.sizes));
-  line("size_fractions", list(c.particles.size_fractions));
-  line("mixture_fraction", num(c.particles.mixture_fraction));
-  line("mixture_aspect_ratio", num(c.particles.mixture_aspect_ratio));
-  t += "\n[contact]\n";
-  line("normal_stiffness", num(c.contact.normal_stiffness));
-  line("restitution", num(c.contact.restitution));
-  line("friction", num(c.contact.friction));
-  line("tangential_stiffness_ratio", num(c.contact.tangential_stiffness_ratio));
-  t += "\n[fluid]\n";
-  line("model", toml_string(model_name(c.fluid.model)));
-  line("density", num(c.fluid.density));
-  line("viscosity", num(c.fluid.viscosity));
-  line("gravity", num(c.fluid.gravity));
-  line("drag_area", toml_string(drag_area_name(c.fluid.drag_area)));
-  line("cell_size", num(c.fluid.cell_size));
-  line("column_height", num(c.fluid.column_height));
-  line("top_boundary", toml_string(top_name(c.fluid.top)));
-  line("voidage", toml_string(voidage_name(c.fluid.voidage)));
-  line("coupling_interval", std::to_string(c.fluid.coupling_interval));
-  line("solver_tolerance", num(c.fluid.solver_tolerance));
-  line("solver_max_iterations", std::to_string(c.fluid.solver_max_iterations));
-  line("smoothing", std::to_string(c.fluid.smoothing));
-  t += "\n[run]\n";
-  line("seed", fmt::format("{}", c.run.seed));
-  line("max_time", num(c.run.max_time));
-  line("max_steps", fmt::format("{}", c.run.max_steps));
-  line("time_step", c.run.time_step == 0.0 ? std::string("\"auto\"") : num(c.run.time_step));
-  line("steps_per_collision", fmt::format("{}", c.run.steps_per_collision));
-  line("threads", fmt::format("{}", c.run.threads));
-  line("skin", num(c.run.skin));
-  line("settle_force_ratio", num(c.run.settle_force_ratio));
-  line("settle_torque_ratio", num(c.run.settle_torque_ratio));
-  line("settle_speed", num(c.run.settle_speed));
-  line("settle_time", num(c.run.settle_time));
-  line("checkpoint_interval", num(c.run.checkpoint_interval));
-  line("sleep", c.run.sleep ? "true" : "false");
-  line("sleep_speed", num(c.run.sleep_speed));
-  line("sleep_force_ratio", num(c.run.sleep_force_ratio));
-  line("sleep_wake_ratio", num(c.run.sleep_wake_ratio));
-  line("sleep_time", num(c.run.sleep_time));
-  line("multirate", c.run.multirate ? "true" : "false");
-  line("multirate_steps", std::to_string(c.run.multirate_steps));
-  t += "\n[analysis]\n";
-  line("slab_thickness", num(c.analysis.slab_thickness));
-  if (c.analysis.slab) {
-    line("slab", fmt::format("[{}, {}]", num((*c.analysis.slab)[0]), num((*c.analysis.slab)[1])));
+  std::string t = "# sedpack configuration, every key resolved (written by sedpack)\n";
+  std::string_view section;
+  for (const auto& k : key_table()) {
+    if (k.section() != section) {
+      section = k.section();
+      t += fmt::format("\n[{}]\n", section);
+    }
+    const std::string v = k.toml(c);
+    if (!v.empty()) t += fmt::format("{} = {}\n", k.leaf(), v);
   }
-  line("profile_bin", num(c.analysis.profile_bin));
-  line("rattler_contacts", fmt::format("{}", c.analysis.rattler_contacts));
-  t += "\n[output]\n";
-  line("frame_interval", num(c.output.frame_interval));
-  line("series_interval", num(c.output.series_interval));
   return t;
 }
 

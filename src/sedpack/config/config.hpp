@@ -57,6 +57,32 @@ void apply_override(Config& config, const std::string& key_equals_value);
 /// output) and, within a section, in params.hpp order.
 const std::vector<std::string>& config_keys();
 
+/// One row of the key table (docs/CONFIG.md, "Keys"), as Markdown text. Parsing, config_keys(),
+/// config_to_json, config_to_toml, `sedpack keys` and docs/CONFIG.md all come from the same table
+/// (src/sedpack/config/key_table.cpp); the default is read from a default-constructed Config.
+struct ConfigKeyDoc {
+  std::string key;            ///< dotted: "fluid.viscosity"
+  std::string meaning;        ///< one line
+  std::string unit;           ///< "Pa s", or "–" for a dimensionless value
+  std::string default_value;  ///< as written in TOML; strings and arrays in `code quotes`
+  std::string allowed;        ///< the range or the allowed strings, and cross-checks
+  std::string source;         ///< where the default comes from (the paper, or a sedpack choice)
+};
+
+/// Every key's row, in config_keys() order.
+const std::vector<ConfigKeyDoc>& config_key_docs();
+
+/// The Markdown table of docs/CONFIG.md, "Keys" (header, separator and one line per key).
+std::string config_keys_markdown();
+
+/// The key table for a terminal (`sedpack keys`): per key a line "key = default  [unit]  allowed"
+/// and its meaning and source indented below; Markdown quotes and escapes removed. With `keys`
+/// not empty, only those (each must be a key; ConfigError names the closest one otherwise).
+std::string config_keys_text(const std::vector<std::string>& keys = {});
+
+/// One line per key, "key = default [unit]": the list at the end of `sedpack run --help`.
+std::string config_keys_brief();
+
 /// The valid dotted key closest to `key` (a dotted key or a bare leaf), for "did you mean" hints.
 std::string closest_config_key(std::string_view key);
 
