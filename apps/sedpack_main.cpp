@@ -6,11 +6,8 @@
 // in use), 3 the simulation failed (non-finite state, runaway overlap, a grain leaving the
 // domain, fluid solver failure), 128 + n stopped by signal n (SIGINT 130, SIGHUP 129, SIGTERM
 // 143) after writing a checkpoint.
-#include <fcntl.h>
 #include <fmt/format.h>
-#include <spawn.h>
 #include <sys/prctl.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -38,6 +35,7 @@
 #include "sedpack/io/input_error.hpp"
 #include "sedpack/io/lammps_data.hpp"
 #include "sedpack/io/particles_csv.hpp"
+#include "sedpack/io/process.hpp"
 #include "sedpack/io/scripts.hpp"
 #include "sedpack/render/render.hpp"
 #include "sedpack/setup/initial_state.hpp"
@@ -301,33 +299,23 @@ void run_plot_script(const std::string& dir, bool quiet,
   }
   const fs::path& script = *found;
   std::cout.flush();
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  // --quiet: the script's "wrote ..." line goes too; its errors still reach stderr.
-  if (quiet) posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
   std::vector<std::string> args = {python, script.string(), dir};
   if (slab) {
     args.insert(args.end(),
                 {"--slab", fmt::format("{:.17g}", (*slab)[0]), fmt::format("{:.17g}", (*slab)[1])});
   }
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  const int err = posix_spawn(&pid, python, &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  int status = 0;
-  if (err != 0) {
-    std::cerr << "warning: plots skipped: cannot start " << python << ": " << std::strerror(err)
-              << "\n";
+  int code = 0;
+  try {
+    // --quiet: the script's "wrote ..." line goes too; its errors still reach stderr.
+    code = wait_for_child(spawn_child(args, ChildStreams{.log = {}, .quiet_stdout = quiet}));
+  } catch (const std::runtime_error& e) {
+    std::cerr << "warning: plots skipped: " << e.what() << "\n";
     return;
   }
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+  if (code != 0) {
     std::cerr << "warning: " << script.string() << " failed ("
-              << (WIFEXITED(status) ? fmt::format("exit code {}", WEXITSTATUS(status))
-                                    : std::string("killed by a signal"))
+              << (code > 128 ? std::string("killed by a signal")
+                             : fmt::format("exit code {}", code))
               << "): the profile and histogram plots are missing\n";
   }
 }
