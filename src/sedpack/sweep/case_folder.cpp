@@ -34,8 +34,8 @@ void flatten_json(const json& j, const std::string& prefix, std::map<std::string
 }
 
 /// The first key (other than thread counts) where two configs differ, or "" when they agree.
-/// A key absent from `have` agrees when `want` holds its default value: results written by an
-/// earlier sedpack, before that key existed, were made with the behaviour its default keeps.
+/// A key absent from `have` agrees when `want` holds its default value: results written by a
+/// sedpack that did not have that key were made with the behaviour its default keeps.
 std::string first_difference(const json& have, const json& want, std::string& have_v,
                              std::string& want_v) {
   std::map<std::string, json> a, b, defaults;
