@@ -21,81 +21,27 @@
 
 #include "sedpack/contact/capsule.hpp"
 #include "sedpack/contact/perram_wertheim.hpp"
+#include "support/penetration_depth.hpp"
 #include "support/random_draws.hpp"
 
 using namespace sedpack;
 
 namespace {
 
+using sedpack::testing::angle_between;
+using sedpack::testing::DepthRef;
 using sedpack::testing::random_unit;
+using sedpack::testing::tangent_frame;
 using sedpack::testing::uniform;
 
 constexpr double kRv = 2e-3;  // equivalent radius of the paper's grains [m]
 constexpr double kDeg = kPi / 180.0;
 
-/// Two unit vectors completing u to a right-handed orthonormal frame.
-void tangent_frame(const Vec3& u, Vec3& e1, Vec3& e2) {
-  const Vec3 t = std::fabs(u.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
-  e1 = u.cross(t).normalized();
-  e2 = u.cross(e1);
-}
-
-struct DepthRef {
-  double depth;  ///< min_d h(d): penetration depth (> 0) or minus the separation (< 0)
-  Vec3 normal;   ///< the minimising unit direction (A to B)
-};
-
-/// Brute-force min over unit d of h(d): Fibonacci sphere sampling (about 3 degrees apart) and a
-/// compass search from the best few samples, down to 1e-10 rad.
+/// The brute-force penetration depth of two spheroids (support/penetration_depth.hpp).
 DepthRef brute_force_depth(const OrientedSpheroid& A, const OrientedSpheroid& B) {
-  const Vec3 r = B.c - A.c;
-  const auto h = [&](const Vec3& d) { return std::sqrt(A.qQ(d)) + std::sqrt(B.qQ(d)) - d.dot(r); };
-  constexpr int kSamples = 4000;
-  constexpr int kKeep = 6;
-  std::array<std::pair<double, Vec3>, kKeep> best;
-  best.fill({1e300, Vec3::UnitZ()});
-  const double golden = kPi * (3.0 - std::sqrt(5.0));
-  for (int i = 0; i < kSamples; ++i) {
-    const double z = 1.0 - (2.0 * i + 1.0) / kSamples;
-    const double rho = std::sqrt(1.0 - z * z);
-    const Vec3 d(rho * std::cos(golden * i), rho * std::sin(golden * i), z);
-    const double v = h(d);
-    if (v < best.back().first) {
-      best.back() = {v, d};
-      std::sort(best.begin(), best.end(),
-                [](const auto& p, const auto& q) { return p.first < q.first; });
-    }
-  }
-  DepthRef out{1e300, Vec3::UnitZ()};
-  for (const auto& [v0, d0] : best) {
-    Vec3 d = d0;
-    double v = v0;
-    for (double step = 0.1; step > 1e-10;) {
-      Vec3 e1, e2;
-      tangent_frame(d, e1, e2);
-      bool moved = false;
-      for (int k = 0; k < 8; ++k) {
-        const double ang = k * kPi / 4.0;
-        const Vec3 trial = (d + step * (std::cos(ang) * e1 + std::sin(ang) * e2)).normalized();
-        const double vt = h(trial);
-        if (vt < v) {
-          v = vt;
-          d = trial;
-          moved = true;
-          break;
-        }
-      }
-      if (!moved) {
-        step *= 0.5;
-      }
-    }
-    if (v < out.depth) out = {v, d};
-  }
-  return out;
-}
-
-double angle_between(const Vec3& p, const Vec3& q) {
-  return std::atan2(p.cross(q).norm(), p.dot(q));
+  return sedpack::testing::brute_force_depth([&](const Vec3& d) { return std::sqrt(A.qQ(d)); },
+                                             [&](const Vec3& d) { return std::sqrt(B.qQ(d)); },
+                                             B.c - A.c);
 }
 
 /// Distance along the unit direction e at which the two grains (with the given axes) just touch:
