@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 
+#include "sedpack/fluid/drag_closure.hpp"
 #include "sedpack/geometry/spheroid.hpp"
 #include "sedpack/setup/size_distribution.hpp"
 
@@ -245,13 +246,8 @@ void StokesFluid::update_samples(const Grains& g) {
       // A fixed grain (the base layer) is not in the engine's drag loop; its drag on the fluid,
       // at rest, is computed here with the same law.
       const Vec3 rel = sample_[k].u;
-      const double speed = rel.norm();
-      const Vec3 dir = speed > 0.0 ? Vec3(rel / speed) : Vec3(Vec3::UnitZ());
-      const double aperp = g.shape[k].projected_area(long_axis(g.q[k]), dir);
-      const double area = s_.drag_area == DragArea::Projected ? aperp : shape_[k].ref_area;
-      const double b =
-          e < 1.0 ? di_felice_beta(s_.density, s_.viscosity, speed, aperp, area, shape_[k], e)
-                  : drag_beta(s_.density, s_.viscosity, speed, aperp, area, shape_[k]);
+      const double b = DragClosure{s_.density, s_.viscosity, s_.drag_area}.beta(
+          rel, g.shape[k], long_axis(g.q[k]), shape_[k], e);
       drag_[k] = b * rel;
       beta_[k] = b;
     }

@@ -1,0 +1,35 @@
+// The drag closure of the grain-fluid coupling (docs/PHYSICS.md section 7, docs/FLUID.md): the
+// coefficient beta of F_D = beta (u - v) of one grain, from its relative velocity, its shape and
+// orientation, and the local fluid volume fraction. One function for the engine's gather (every
+// mobile grain) and the Stokes model (the fixed grains, which the engine does not integrate), so
+// both apply the same law with the same operations.
+#pragma once
+
+#include "sedpack/config/params.hpp"
+#include "sedpack/forces/drag.hpp"
+#include "sedpack/geometry/spheroid.hpp"
+
+namespace sedpack {
+
+/// The fluid's part of the closure, fixed for a run.
+struct DragClosure {
+  double fluid_density = 0.0;  ///< [kg/m^3]
+  double viscosity = 0.0;      ///< [Pa s]
+  DragArea area = DragArea::Projected;
+
+  /// beta for the relative velocity rel = u - v of a grain of shape `shape` (constants `ds`) with
+  /// symmetry axis `axis`, at fluid volume fraction eps (below 1: the Di Felice correction; 1:
+  /// the single-grain law). The projected area is taken normal to rel (+z when rel = 0).
+  [[nodiscard]] [[gnu::always_inline]] double beta(const Vec3& rel, const Spheroid& shape,
+                                                   const Vec3& axis, const DragShape& ds,
+                                                   double eps) const {
+    const double speed = rel.norm();
+    const Vec3 dir = speed > 0.0 ? Vec3(rel / speed) : Vec3(Vec3::UnitZ());
+    const double aperp = shape.projected_area(axis, dir);
+    const double ref = area == DragArea::Projected ? aperp : ds.ref_area;
+    return eps < 1.0 ? di_felice_beta(fluid_density, viscosity, speed, aperp, ref, ds, eps)
+                     : drag_beta(fluid_density, viscosity, speed, aperp, ref, ds);
+  }
+};
+
+}  // namespace sedpack
