@@ -20,15 +20,16 @@ function(sedpack_test_folder folder label)
     SEDPACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SEDPACK_BINARY="$<TARGET_FILE:sedpack>")
   add_dependencies(test_${folder} sedpack)
-  # Tests whose name starts with Long are labelled `long` and left out of the default run.
+  # Tests whose suite or test name starts with Long (LongSedimentation.*, *.LongRichardson...) are
+  # labelled `long` and left out of the default run; a name with Long inside it is not.
   # Idle OpenMP threads sleep instead of spinning: ctest runs two tests at once on a 2-core
   # machine, and spinning threads of one starve the other (results do not depend on it).
   gtest_discover_tests(test_${folder}
-    TEST_FILTER "-*Long*"
+    TEST_FILTER "-Long*:*.Long*"
     PROPERTIES LABELS ${label} ENVIRONMENT OMP_WAIT_POLICY=passive
     DISCOVERY_TIMEOUT 60)
   gtest_discover_tests(test_${folder}
-    TEST_FILTER "*Long*"
+    TEST_FILTER "Long*:*.Long*"
     TEST_PREFIX "long."
     PROPERTIES LABELS long ENVIRONMENT OMP_WAIT_POLICY=passive
     DISCOVERY_TIMEOUT 60)
