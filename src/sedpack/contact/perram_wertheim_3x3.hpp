@@ -115,27 +115,7 @@ inline PWContact perram_wertheim_3x3(const OrientedEllipsoid& A, const OrientedE
     const double w = lam * (1.0 - lam);
     const double S1 = (1.0 - 2.0 * lam) * f + w * fp;
     const double S2 = -2.0 * f + 2.0 * (1.0 - 2.0 * lam) * fp + w * fpp;
-    if (S1 > 0.0) {
-      lo = lam;
-    } else {
-      hi = lam;
-    }
-    if (S2 < 0.0) {
-      const double step = -S1 / S2;
-      const double next = lam + step;
-      if (std::fabs(step) < settings.step_tolerance) {
-        lam = std::min(std::max(next, lo), hi);
-        break;
-      }
-      if (next > lo && next < hi) {
-        lam = next;
-        if (it + 1 >= settings.max_iterations) break;
-        continue;
-      }
-    }
-    ++out.bisections;
-    lam = 0.5 * (lo + hi);
-    if (hi - lo < settings.step_tolerance || it + 1 >= settings.max_iterations) break;
+    if (!detail::next_lambda(S1, S2, it, settings, lam, lo, hi, out.bisections)) break;
   }
 
   const detail::Cholesky3 G((1.0 - lam) * A.Q + lam * B.Q);
