@@ -5,6 +5,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -15,7 +16,7 @@
 #include "sedpack/contact/oriented.hpp"
 #include "sedpack/contact/perram_wertheim.hpp"
 #include "sedpack/io/atomic_file.hpp"
-#include "sedpack/neighbor/cell_index.hpp"
+#include "sedpack/neighbor/cell_grid.hpp"
 
 namespace sedpack {
 
@@ -358,49 +359,20 @@ ContactList find_contacts(const Grains& g, const PeriodicXY& box, double normal_
     throw std::invalid_argument("find_contacts: a grain has a non-finite position or bad shape");
   }
 
-  // Cell list: two grains touch only if their centres are closer than b_i + b_j <= 2 rb, so cells
-  // at least 2 rb wide in every direction need only the 27 neighbouring cells. The cell counts
+  // Cell grid (neighbor/cell_grid.hpp): two grains touch only if their centres are closer than
+  // b_i + b_j <= 2 rb, so cells at least 2 rb wide need only the neighbouring cells. The counts
   // are capped (bigger cells stay correct, only slower) so sparse or tall states stay O(N) in
   // memory.
-  const double cs = 2.0 * rb;
-  const double cap = std::ceil(std::sqrt(4.0 * static_cast<double>(n))) + 8.0;
-  const std::int64_t nx = cell_count(box.lx, cs, cap);
-  const std::int64_t ny = cell_count(box.ly, cs, cap);
-  const double max_cells = 4.0 * static_cast<double>(n) + 64.0;
-  const double csz =
-      std::max(cs, (zmax - zmin) / std::max(1.0, max_cells / static_cast<double>(nx * ny)));
-  const auto nz = static_cast<std::int64_t>(std::floor((zmax - zmin) / csz)) + 1;
-  const double wx = box.lx / static_cast<double>(nx), wy = box.ly / static_cast<double>(ny);
-  const auto cell_coords = [&](const Vec3& c) {
-    return std::array<std::int64_t, 3>{clamped_cell(c.x() / wx, nx), clamped_cell(c.y() / wy, ny),
-                                       clamped_cell((c.z() - zmin) / csz, nz)};
-  };
-  const auto cell_id = [&](std::int64_t ix, std::int64_t iy, std::int64_t iz) {
-    return static_cast<std::size_t>((iz * ny + iy) * nx + ix);
-  };
-  const auto ncell = static_cast<std::size_t>(nx * ny * nz);
-  std::vector<std::size_t> start(ncell + 1, 0), items(n), cell_of(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto [ix, iy, iz] = cell_coords(os[i].c);
-    cell_of[i] = cell_id(ix, iy, iz);
-    ++start[cell_of[i] + 1];
-  }
-  for (std::size_t c = 0; c < ncell; ++c) {
-    start[c + 1] += start[c];
-  }
-  {
-    std::vector<std::size_t> fill(start.begin(), start.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) {
-      items[fill[cell_of[i]]++] = i;  // ascending i within each cell
-    }
-  }
+  std::vector<Vec3> centres(n);
+  for (std::size_t i = 0; i < n; ++i) centres[i] = os[i].c;
+  const CellGrid grid(box, 2.0 * rb, zmin, zmax, 4.0 * static_cast<double>(n) + 64.0);
+  const CellIndex index(grid, centres);
 
   const int nthreads = omp_get_max_threads();
   std::vector<ContactList> found(static_cast<std::size_t>(nthreads));
 #pragma omp parallel num_threads(nthreads)
   {
     ContactList& mine = found[static_cast<std::size_t>(omp_get_thread_num())];
-    std::array<std::size_t, 27> nbr{};
 #pragma omp for schedule(dynamic, 256)
     for (std::int64_t ii = 0; ii < static_cast<std::int64_t>(n); ++ii) {
       const auto i = static_cast<std::size_t>(ii);
@@ -421,28 +393,11 @@ ContactList find_contacts(const Grains& g, const PeriodicXY& box, double normal_
           mine.push_back(rec);
         }
       }
-      // The distinct neighbour cells (with fewer than 3 cells along x or y the periodic
-      // offsets -1, 0, 1 repeat cells, which must be visited once).
-      const auto [ix, iy, iz] = cell_coords(A.c);
-      std::size_t nn = 0;
-      for (std::int64_t dz = -1; dz <= 1; ++dz) {
-        const std::int64_t jz = iz + dz;
-        if (jz < 0 || jz >= nz) continue;
-        for (std::int64_t dy = -1; dy <= 1; ++dy) {
-          const std::int64_t jy = (iy + dy + ny) % ny;
-          for (std::int64_t dx = -1; dx <= 1; ++dx) {
-            const std::int64_t jx = (ix + dx + nx) % nx;
-            const std::size_t c = cell_id(jx, jy, jz);
-            if (std::find(nbr.begin(), nbr.begin() + static_cast<std::ptrdiff_t>(nn), c) ==
-                nbr.begin() + static_cast<std::ptrdiff_t>(nn)) {
-              nbr[nn++] = c;
-            }
-          }
-        }
-      }
-      for (std::size_t m = 0; m < nn; ++m) {
-        for (std::size_t s = start[nbr[m]]; s < start[nbr[m] + 1]; ++s) {
-          const std::size_t j = items[s];
+      std::array<std::int32_t, 27> cells;
+      const int nn = grid.neighbour_cells(A.c, cells);
+      for (int m = 0; m < nn; ++m) {
+        for (std::int32_t s = index.start[cells[m]]; s < index.start[cells[m] + 1]; ++s) {
+          const auto j = static_cast<std::size_t>(index.items[s]);
           if (j <= i || (fixed_i && g.fixed[j] != 0)) continue;
           const Spheroid& sb = g.shape[j];
           OrientedSpheroid B = os[j];

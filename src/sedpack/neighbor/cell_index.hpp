@@ -2,7 +2,7 @@
 // and capped (a cell larger than the search reach stays correct, only slower), and a coordinate
 // is turned into a cell index by clamping into [0, n - 1] before the conversion, so a grain far
 // outside the grid (or a non-finite one) lands in an edge cell instead of out of bounds.
-// Used by the pair list (neighbor/pair_list.cpp) and the analysis's contact finder.
+// Used by the one cell grid, neighbor/cell_grid.hpp.
 #pragma once
 
 #include <algorithm>

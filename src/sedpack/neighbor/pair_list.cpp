@@ -3,33 +3,17 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "sedpack/contact/capsule.hpp"
-#include "sedpack/neighbor/cell_index.hpp"
+#include "sedpack/neighbor/cell_grid.hpp"
 
 namespace sedpack {
 
 namespace {
 
 using PairVec = std::vector<std::pair<std::int32_t, std::int32_t>>;
-
-/// Offsets {-1, 0, 1} along one axis with n cells, without repeats when n < 3 (periodic).
-int unique_offsets(int n, int out[3]) {
-  if (n == 1) {
-    out[0] = 0;
-    return 1;
-  }
-  if (n == 2) {
-    out[0] = 0;
-    out[1] = 1;
-    return 2;
-  }
-  out[0] = -1;
-  out[1] = 0;
-  out[2] = 1;
-  return 3;
-}
 
 /// The list's criterion for a pair whose minimum-image separation is d (b relative to a):
 /// bounding spheres closer than skin, then bounding capsules closer than skin, then, when one of
@@ -85,42 +69,12 @@ PairVec cell_list_pairs(const Grains& g, const PeriodicXY& box, const PairShapes
     zmax = std::max(zmax, g.x[k].z());
   }
   const double reach = 2.0 * rmax + skin;
-  // Cells of side >= reach; at most about 4n + 64 of them in all (neighbor/cell_index.hpp), so
-  // a sparse or very tall state (a grain far above the bed) costs O(n) memory, never an
-  // overflow. Below the caps the grid is the plain one of side reach. The list is the same for
-  // any grid: candidates are tested exactly, and each grain's partners are sorted.
-  const double max_cells = 4.0 * static_cast<double>(n) + 64.0;
-  const double span = zmax - zmin;
-  const int nx = static_cast<int>(cell_count(box.lx, reach, std::sqrt(max_cells)));
-  const int ny = static_cast<int>(cell_count(box.ly, reach, std::sqrt(max_cells)));
-  const double z_cap = max_cells / (static_cast<double>(nx) * ny);
-  const double nz_plain = std::floor(span / reach) + 1.0;
-  const bool z_capped = !(nz_plain <= z_cap);
-  const int nz = static_cast<int>(z_capped ? std::max(2.0, std::floor(z_cap)) : nz_plain);
-  // Height of a cell: reach, or span / (nz - 1) > reach when the cap applies.
-  const double cz = z_capped ? span / (nz - 1) : reach;
-  const double cx = box.lx / nx, cy = box.ly / ny;
-  const auto cell_of = [&](const Vec3& p, int& ix, int& iy, int& iz) {
-    const Vec3 w = box.wrap(p);
-    ix = static_cast<int>(clamped_cell(w.x() / cx, nx));
-    iy = static_cast<int>(clamped_cell(w.y() / cy, ny));
-    iz = static_cast<int>(clamped_cell((p.z() - zmin) / cz, nz));
-  };
-  const std::size_t ncell = static_cast<std::size_t>(nx) * ny * nz;
-  std::vector<std::int32_t> cell(n), start(ncell + 1, 0), items(n);
-  for (std::int32_t k = 0; k < n; ++k) {
-    int ix, iy, iz;
-    cell_of(g.x[k], ix, iy, iz);
-    cell[k] = (iz * ny + iy) * nx + ix;
-    ++start[cell[k] + 1];
-  }
-  for (std::size_t c = 0; c < ncell; ++c) start[c + 1] += start[c];
-  {
-    std::vector<std::int32_t> fill(start.begin(), start.end() - 1);
-    for (std::int32_t k = 0; k < n; ++k) items[fill[cell[k]]++] = k;  // ascending within a cell
-  }
-  int ox[3], oy[3];
-  const int nox = unique_offsets(nx, ox), noy = unique_offsets(ny, oy);
+  // Cells of side >= reach; at most about 4n + 64 of them in all (neighbor/cell_grid.hpp), so a
+  // sparse or very tall state (a grain far above the bed) costs O(n) memory, never an overflow.
+  // Below the caps the grid is the plain one of side reach. The list is the same for any grid:
+  // candidates are tested exactly, and each grain's partners are sorted.
+  const CellGrid grid(box, reach, zmin, zmax, 4.0 * static_cast<double>(n) + 64.0);
+  const CellIndex index(grid, g.x);
   const std::vector<Vec3> u = long_axes(g);
 
   const int nthreads = n >= 256 ? omp_get_max_threads() : 1;
@@ -135,23 +89,14 @@ PairVec cell_list_pairs(const Grains& g, const PeriodicXY& box, const PairShapes
     std::vector<std::int32_t> js;
     for (std::int32_t a = lo; a < hi; ++a) {
       js.clear();
-      int ix, iy, iz;
-      cell_of(g.x[a], ix, iy, iz);
-      for (int dz = -1; dz <= 1; ++dz) {
-        const int jz = iz + dz;
-        if (jz < 0 || jz >= nz) continue;
-        for (int sy = 0; sy < noy; ++sy) {
-          const int jy = (iy + oy[sy] + ny) % ny;
-          for (int sx = 0; sx < nox; ++sx) {
-            const int jx = (ix + ox[sx] + nx) % nx;
-            const int c = (jz * ny + jy) * nx + jx;
-            for (std::int32_t s = start[c]; s < start[c + 1]; ++s) {
-              const std::int32_t b = items[s];
-              if (b <= a || (g.fixed[a] && g.fixed[b])) continue;
-              if (in_list(shapes, u, a, b, box.minimum_image(g.x[b] - g.x[a]), skin)) {
-                js.push_back(b);
-              }
-            }
+      std::array<std::int32_t, 27> cells;
+      const int nc = grid.neighbour_cells(g.x[a], cells);
+      for (int m = 0; m < nc; ++m) {
+        for (std::int32_t s = index.start[cells[m]]; s < index.start[cells[m] + 1]; ++s) {
+          const std::int32_t b = index.items[s];
+          if (b <= a || (g.fixed[a] && g.fixed[b])) continue;
+          if (in_list(shapes, u, a, b, box.minimum_image(g.x[b] - g.x[a]), skin)) {
+            js.push_back(b);
           }
         }
       }

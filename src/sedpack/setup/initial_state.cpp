@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -16,32 +17,21 @@
 
 namespace sedpack {
 
-SequentialPlacer::SequentialPlacer(Grains& g, const PeriodicXY& box, double max_radius)
-    : g_(g), box_(box), cell_(2.0 * max_radius) {
-  nx_ = std::max(1, static_cast<int>(std::floor(box.lx / cell_)));
-  ny_ = std::max(1, static_cast<int>(std::floor(box.ly / cell_)));
+SequentialPlacer::SequentialPlacer(Grains& g, const PeriodicXY& box, double max_radius,
+                                   double z_top, std::size_t expected_grains)
+    : g_(g), box_(box) {
+  // Cells of side 2 max_radius from just below the floor to z_top; at most about four per grain
+  // (the expected ones, those already placed, and a saturated base layer's worth).
+  const double r = max_radius;
+  const double grains = static_cast<double>(expected_grains + g.size()) + box.lx * box.ly / (r * r);
+  grid_ = CellGrid(box, 2.0 * r, -r, std::max(z_top, 2.0 * r), 4.0 * grains + 64.0);
+  buckets_.resize(grid_.size());
   for (std::size_t k = 0; k < g_.size(); ++k) insert(k);
 }
 
-std::int64_t SequentialPlacer::key(int ix, int iy, int iz) const {
-  const int x = ((ix % nx_) + nx_) % nx_, y = ((iy % ny_) + ny_) % ny_;
-  return (static_cast<std::int64_t>(iz) * ny_ + y) * nx_ + x;
-}
-
 void SequentialPlacer::insert(std::size_t index) {
-  const Vec3 p = box_.wrap(g_.x[index]);
-  const int ix = static_cast<int>(p.x() / (box_.lx / nx_));
-  const int iy = static_cast<int>(p.y() / (box_.ly / ny_));
-  const int iz = static_cast<int>(std::floor(p.z() / cell_)) + (1 << 20);
-  const std::int64_t k = key(ix, iy, iz);
-  const auto it = std::lower_bound(bucket_keys_.begin(), bucket_keys_.end(), k);
-  const auto pos = static_cast<std::size_t>(it - bucket_keys_.begin());
-  if (it == bucket_keys_.end() || *it != k) {
-    bucket_keys_.insert(it, k);
-    buckets_.insert(buckets_.begin() + static_cast<std::ptrdiff_t>(pos),
-                    std::vector<std::int64_t>());
-  }
-  buckets_[pos].push_back(static_cast<std::int64_t>(index));
+  buckets_[static_cast<std::size_t>(grid_.cell_of(g_.x[index]))].push_back(
+      static_cast<std::int64_t>(index));
 }
 
 bool SequentialPlacer::try_add(std::int64_t id, const Spheroid& shape, double density,
@@ -55,25 +45,15 @@ bool SequentialPlacer::try_add(std::int64_t id, const Spheroid& shape, double de
 bool SequentialPlacer::fits(const Spheroid& shape, const Vec3& pos, const Quat& ori) const {
   const Vec3 p = box_.wrap(pos);
   const OrientedSpheroid A(shape, p, long_axis(ori));
-  const int ix = static_cast<int>(p.x() / (box_.lx / nx_));
-  const int iy = static_cast<int>(p.y() / (box_.ly / ny_));
-  const int iz = static_cast<int>(std::floor(p.z() / cell_)) + (1 << 20);
-  const int rx = nx_ < 3 ? 0 : 1, ry = ny_ < 3 ? 0 : 1;
-  const int sx = nx_ == 2 ? 1 : 0, sy = ny_ == 2 ? 1 : 0;  // the one other column when n = 2
-  for (int dz = -1; dz <= 1; ++dz) {
-    for (int dy = -ry; dy <= ry + sy; ++dy) {
-      for (int dx = -rx; dx <= rx + sx; ++dx) {
-        const std::int64_t k = key(ix + dx, iy + dy, iz + dz);
-        const auto it = std::lower_bound(bucket_keys_.begin(), bucket_keys_.end(), k);
-        if (it == bucket_keys_.end() || *it != k) continue;
-        for (const std::int64_t o : buckets_[static_cast<std::size_t>(it - bucket_keys_.begin())]) {
-          const Vec3 d = box_.minimum_image(g_.x[o] - p);
-          const double rr = shape.bounding_radius() + g_.shape[o].bounding_radius();
-          if (d.squaredNorm() >= rr * rr) continue;
-          const OrientedSpheroid B(g_.shape[o], p + d, long_axis(g_.q[o]));
-          if (perram_wertheim(A, B).touching) return false;
-        }
-      }
+  std::array<std::int32_t, 27> cells;
+  const int nc = grid_.neighbour_cells(p, cells);
+  for (int m = 0; m < nc; ++m) {
+    for (const std::int64_t o : buckets_[static_cast<std::size_t>(cells[m])]) {
+      const Vec3 d = box_.minimum_image(g_.x[o] - p);
+      const double rr = shape.bounding_radius() + g_.shape[o].bounding_radius();
+      if (d.squaredNorm() >= rr * rr) continue;
+      const OrientedSpheroid B(g_.shape[o], p + d, long_axis(g_.q[o]));
+      if (perram_wertheim(A, B).touching) return false;
     }
   }
   return true;
@@ -295,7 +275,8 @@ Grains make_initial_state(const Config& cfg) {
   const Spheroid largest = largest_grain(cfg.particles);
   Rng rng(cfg.run.seed);
   Grains g;
-  SequentialPlacer placer(g, box, std::max(shape.bounding_radius(), largest.bounding_radius()));
+  SequentialPlacer placer(g, box, std::max(shape.bounding_radius(), largest.bounding_radius()),
+                          cfg.domain.height, static_cast<std::size_t>(cfg.particles.count));
   double base_top = 0.0;
   if (cfg.domain.base == BaseKind::RandomLayer) {
     base_top = add_base_layer(g, placer, shape, cfg.particles.density, box, rng).top;

@@ -9,6 +9,7 @@
 
 #include "sedpack/config/params.hpp"
 #include "sedpack/contact/periodic.hpp"
+#include "sedpack/neighbor/cell_grid.hpp"
 #include "sedpack/setup/rng.hpp"
 #include "sedpack/state/grains.hpp"
 
@@ -23,7 +24,11 @@ struct SetupError : std::runtime_error {
 /// against every grain already in `g` (periodic in x and y).
 class SequentialPlacer {
  public:
-  SequentialPlacer(Grains& g, const PeriodicXY& box, double max_radius);
+  /// Grains up to `max_radius` (bounding radius) placed among the grains already in g, at heights
+  /// up to about z_top (higher ones are placed correctly too, only slower); `expected_grains`
+  /// bounds the grid's size (neighbor/cell_grid.hpp).
+  SequentialPlacer(Grains& g, const PeriodicXY& box, double max_radius, double z_top = 0.0,
+                   std::size_t expected_grains = 0);
   /// True (and the grain is added) when a grain of `shape` at (pos, ori) overlaps nothing.
   bool try_add(std::int64_t id, const Spheroid& shape, double density, const Vec3& pos,
                const Quat& ori, bool fixed);
@@ -31,14 +36,11 @@ class SequentialPlacer {
   [[nodiscard]] bool fits(const Spheroid& shape, const Vec3& pos, const Quat& ori) const;
 
  private:
-  [[nodiscard]] std::int64_t key(int ix, int iy, int iz) const;
   void insert(std::size_t index);
   Grains& g_;
   PeriodicXY box_;
-  double cell_;
-  int nx_, ny_;
-  std::vector<std::vector<std::int64_t>> buckets_;  // setup only: allocation is fine here
-  std::vector<std::int64_t> bucket_keys_;
+  CellGrid grid_;
+  std::vector<std::vector<std::int64_t>> buckets_;  // per cell; setup only: allocation is fine
 };
 
 struct BaseLayerInfo {
