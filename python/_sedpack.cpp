@@ -212,6 +212,20 @@ PYBIND11_MODULE(_sedpack, m) {
   m.def("parse", &parse, py::arg("text"), py::arg("source"), py::arg("base_dir"), py::arg("sets"));
   m.def("load_file", &load_file, py::arg("path"), py::arg("sets"));
   m.def("config_keys", &config_keys);
+  m.def("config_key_docs", [] {
+    py::list out;
+    for (const auto& d : config_key_docs()) {
+      py::dict row;
+      row["key"] = d.key;
+      row["meaning"] = d.meaning;
+      row["unit"] = d.unit;
+      row["default"] = d.default_value;
+      row["allowed"] = d.allowed;
+      row["source"] = d.source;
+      out.append(row);
+    }
+    return out;
+  });
   m.def("run", &run, py::arg("toml"), py::arg("out"), py::arg("quiet"), py::arg("progress"),
         py::arg("log"));
   m.def("resume", &resume, py::arg("dir"), py::arg("sets"), py::arg("quiet"), py::arg("progress"),

@@ -28,7 +28,7 @@ from ._sedpack import ConfigError, InputError, SetupError, SimulationError
 
 __version__ = _sedpack.__version__
 __all__ = ["Config", "Result", "Contacts", "run", "resume", "load", "analyze", "convert", "sweep",
-           "sweep_results", "config_keys", "ConfigError", "InputError", "SetupError",
+           "sweep_results", "config_keys", "config_key_docs", "ConfigError", "InputError", "SetupError",
            "SimulationError", "SweepError", "plot"]
 
 
@@ -43,6 +43,13 @@ class SweepError(RuntimeError):
 def config_keys():
     """Every config key, dotted ("fluid.viscosity"), in docs/CONFIG.md's order."""
     return list(_sedpack.config_keys())
+
+
+def config_key_docs():
+    """The key table of docs/CONFIG.md: one dict per key, in config_keys() order, with "key",
+    "meaning", "unit", "default", "allowed" and "source" (Markdown text, as `sedpack keys
+    --markdown` prints it)."""
+    return list(_sedpack.config_key_docs())
 
 
 # ------------------------------------------------------------------------------------------------

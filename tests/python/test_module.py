@@ -306,3 +306,18 @@ def test_plot_sweep_puts_the_swept_key_on_the_x_axis_and_names_files_by_what_the
     r = subprocess.run(["/usr/bin/python3", mod.__file__, str(tmp_path), "--y", "chi", "--x",
                         "run.seed"], capture_output=True, text=True)
     assert r.returncode == 2 and "not a swept key" in r.stderr
+
+
+def test_key_table_is_the_cli_key_table():
+    """sedpack.config_key_docs() is the table `sedpack keys --markdown` prints (docs/CONFIG.md),
+    and each row's default is the default Config's value."""
+    docs = sedpack.config_key_docs()
+    assert [d["key"] for d in docs] == sedpack.config_keys()
+    out = subprocess.run([BINARY, "keys", "--markdown"], check=True, capture_output=True,
+                         text=True).stdout.splitlines()[2:]
+    for d, line in zip(docs, out, strict=True):
+        assert line == (f"| `{d['key']}` | {d['meaning']} | {d['unit']} | {d['default']} | "
+                        f"{d['allowed']} | {d['source']} |")
+    rows = {d["key"]: d for d in docs}
+    assert rows["fluid.viscosity"]["unit"] == "Pa s"
+    assert float(rows["fluid.viscosity"]["default"]) == sedpack.Config()["fluid.viscosity"]
