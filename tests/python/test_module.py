@@ -321,3 +321,35 @@ def test_key_table_is_the_cli_key_table():
     rows = {d["key"]: d for d in docs}
     assert rows["fluid.viscosity"]["unit"] == "Pa s"
     assert float(rows["fluid.viscosity"]["default"]) == sedpack.Config()["fluid.viscosity"]
+
+
+def test_plot_stokes_number_speeds_and_table(tmp_path):
+    """scripts/plot_stokes_number.py: the Schiller-Naumann terminal speed tends to Stokes's
+    (rho_p - rho_f) g d^2 / (18 eta) at small Re and satisfies the balance at Re ~ 13; the Stokes
+    numbers of the paper's grains at eta = 0.5, 1, 2 Pa s are 0.07, 0.017, 0.004 (the Phi_SLP
+    study's estimate); the table averages seeds with the standard error."""
+    import importlib.util
+    path = pathlib.Path(__file__).resolve().parents[2] / "scripts" / "plot_stokes_number.py"
+    spec = importlib.util.spec_from_file_location("plot_stokes_number", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    d = 4e-3
+    stokes = lambda eta: 1700.0 * 9.81 * d * d / (18.0 * eta)  # noqa: E731
+    assert mod.terminal_speed(2700.0, 1000.0, 50.0, 9.81, d) == pytest.approx(stokes(50.0), rel=3e-4)
+    # At Re ~ 13 the speed is Stokes's divided by the Schiller-Naumann factor at that Re.
+    v = mod.terminal_speed(2700.0, 1000.0, 0.05, 9.81, d)
+    re = 1000.0 * v * d / 0.05
+    assert 10.0 < re < 20.0
+    assert v * (1.0 + 0.15 * re**0.687) == pytest.approx(stokes(0.05), rel=1e-9)
+    cfg = lambda eta: {"particles": {"equivalent_radius": 2e-3, "density": 2700.0},  # noqa: E731
+                       "fluid": {"density": 1000.0, "viscosity": eta, "gravity": 9.81}}
+    assert [round(mod.stokes_number(cfg(e)), 3) for e in (0.5, 1.0, 2.0)] == [0.068, 0.017, 0.004]
+    (tmp_path / "results.csv").write_text(
+        "particles.aspect_ratio,contact.friction,fluid.viscosity,run.seed,packing_fraction,"
+        "contact_number,chi\n1,1000,1,1,0.55,4.2,\n1,1000,1,2,0.56,4.3,\n1,0,1,1,0.64,6.0,\n")
+    out = tmp_path / "st.png"
+    r = subprocess.run(["/usr/bin/python3", str(path), str(out), "--bed", "x",
+                        str(tmp_path / "results.csv")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert out.is_file()
+    assert "| x | 1 | 1 | 0.0174 | 2 | 0.5550 ± 0.0050 | 4.25 ± 0.05 | – |" in r.stdout
