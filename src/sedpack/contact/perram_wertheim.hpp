@@ -10,7 +10,6 @@
 // the identity plus two rank-one terms, so G^-1 v is a 2x2 solve.
 #pragma once
 
-#include <algorithm>
 #include <cmath>
 
 #include "sedpack/contact/oriented.hpp"
@@ -71,38 +70,6 @@ inline Vec3 solve_G(const OrientedSpheroid& A, const OrientedSpheroid& B, double
   const double disc = std::sqrt(std::max(bb * bb - aa * cc, 0.0));
   const double den = bb + disc;
   return den > 0.0 ? -cc / den : std::sqrt(std::max(-cc / aa, 0.0));
-}
-
-/// One step of the bracketed Newton iteration on S'(l) = 0, shared by the spheroid and the 3x3
-/// solvers: S1 = S'(lam) and S2 = S''(lam) shrink the bracket [lo, hi]; a Newton step that stays
-/// inside it is taken, else the bracket is bisected (counted in `bisections`). Returns false
-/// when the iteration is over (converged, bracket below the tolerance, or the iteration cap;
-/// `lam` is then the result).
-[[gnu::always_inline]] inline bool next_lambda(double S1, double S2, int it,
-                                               const PWSettings& settings, double& lam, double& lo,
-                                               double& hi, int& bisections) {
-  if (S1 > 0.0) {
-    lo = lam;
-  } else {
-    hi = lam;
-  }
-  if (S2 < 0.0) {
-    const double step = -S1 / S2;
-    const double next = lam + step;
-    if (std::fabs(step) < settings.step_tolerance) {
-      // Converged. The test comes before the bracket test: a step below the rounding of lambda
-      // leaves next == lo or hi, which must not count as leaving the bracket.
-      lam = std::min(std::max(next, lo), hi);
-      return false;
-    }
-    if (next > lo && next < hi) {
-      lam = next;
-      return it + 1 < settings.max_iterations;
-    }
-  }
-  ++bisections;
-  lam = 0.5 * (lo + hi);
-  return !(hi - lo < settings.step_tolerance || it + 1 >= settings.max_iterations);
 }
 
 }  // namespace detail
@@ -205,7 +172,29 @@ inline PWContact perram_wertheim(const OrientedSpheroid& A, const OrientedSphero
     const double w = lam * (1.0 - lam);
     const double S1 = (1.0 - 2.0 * lam) * f + w * fp;
     const double S2 = -2.0 * f + 2.0 * (1.0 - 2.0 * lam) * fp + w * fpp;
-    if (!detail::next_lambda(S1, S2, it, settings, lam, lo, hi, out.bisections)) break;
+    if (S1 > 0.0) {
+      lo = lam;
+    } else {
+      hi = lam;
+    }
+    if (S2 < 0.0) {
+      const double step = -S1 / S2;
+      const double next = lam + step;
+      if (std::fabs(step) < settings.step_tolerance) {
+        // Converged. The test comes before the bracket test: a step below the rounding of
+        // lambda leaves next == lo or hi, which must not count as leaving the bracket.
+        lam = std::min(std::max(next, lo), hi);
+        break;
+      }
+      if (next > lo && next < hi) {
+        lam = next;
+        if (it + 1 >= settings.max_iterations) break;
+        continue;
+      }
+    }
+    ++out.bisections;
+    lam = 0.5 * (lo + hi);
+    if (hi - lo < settings.step_tolerance || it + 1 >= settings.max_iterations) break;
   }
 
   // x = G(lambda*)^-1 r as a vector, and everything that follows from it.

@@ -115,7 +115,31 @@ inline PWContact perram_wertheim_3x3(const OrientedEllipsoid& A, const OrientedE
     const double w = lam * (1.0 - lam);
     const double S1 = (1.0 - 2.0 * lam) * f + w * fp;
     const double S2 = -2.0 * f + 2.0 * (1.0 - 2.0 * lam) * fp + w * fpp;
-    if (!detail::next_lambda(S1, S2, it, settings, lam, lo, hi, out.bisections)) break;
+    // The bracketed Newton step of perram_wertheim, written out again: a shared helper taking
+    // lambda and the bracket by reference made the sanitizer build (-O1, ASan + UBSan) of
+    // engine/run.cpp, where the spheroid solver is inlined many times, compile in over 30
+    // minutes instead of 5.
+    if (S1 > 0.0) {
+      lo = lam;
+    } else {
+      hi = lam;
+    }
+    if (S2 < 0.0) {
+      const double step = -S1 / S2;
+      const double next = lam + step;
+      if (std::fabs(step) < settings.step_tolerance) {
+        lam = std::min(std::max(next, lo), hi);
+        break;
+      }
+      if (next > lo && next < hi) {
+        lam = next;
+        if (it + 1 >= settings.max_iterations) break;
+        continue;
+      }
+    }
+    ++out.bisections;
+    lam = 0.5 * (lo + hi);
+    if (hi - lo < settings.step_tolerance || it + 1 >= settings.max_iterations) break;
   }
 
   const detail::Cholesky3 G((1.0 - lam) * A.Q + lam * B.Q);
