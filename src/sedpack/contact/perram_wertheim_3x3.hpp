@@ -115,10 +115,7 @@ inline PWContact perram_wertheim_3x3(const OrientedEllipsoid& A, const OrientedE
     const double w = lam * (1.0 - lam);
     const double S1 = (1.0 - 2.0 * lam) * f + w * fp;
     const double S2 = -2.0 * f + 2.0 * (1.0 - 2.0 * lam) * fp + w * fpp;
-    // The bracketed Newton step of perram_wertheim, written out again: a shared helper taking
-    // lambda and the bracket by reference made the sanitizer build (-O1, ASan + UBSan) of
-    // engine/run.cpp, where the spheroid solver is inlined many times, compile in over 30
-    // minutes instead of 5.
+    // The bracketed Newton step of perram_wertheim, written out the same way.
     if (S1 > 0.0) {
       lo = lam;
     } else {
