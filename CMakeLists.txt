@@ -27,6 +27,8 @@ if(SEDPACK_NATIVE)
 endif()
 if(SEDPACK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  # No forced inlining under the sanitizers (src/sedpack/geometry/forced_inline.hpp says why).
+  add_compile_definitions(SEDPACK_NO_FORCED_INLINE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "sedpack/contact/oriented.hpp"
+#include "sedpack/geometry/forced_inline.hpp"
 
 namespace sedpack {
 
@@ -14,8 +15,8 @@ struct FloorContact {
   Vec3 point = Vec3::Zero();  ///< the grain's lowest point
 };
 
-[[nodiscard]] [[gnu::always_inline]] inline FloorContact floor_contact(const OrientedSpheroid& g,
-                                                                       double z_floor) {
+[[nodiscard]] SEDPACK_ALWAYS_INLINE inline FloorContact floor_contact(const OrientedSpheroid& g,
+                                                                      double z_floor) {
   FloorContact out;
   const Vec3 Qez = g.Q(Vec3::UnitZ());
   const double H = std::sqrt(Qez.z());

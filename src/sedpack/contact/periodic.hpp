@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "sedpack/geometry/forced_inline.hpp"
 #include "sedpack/geometry/types.hpp"
 
 namespace sedpack {
@@ -55,7 +56,7 @@ struct MinimumImage {
   // Built from scalars, and inlined: returning a by-value argument after two scalar stores made
   // GCC copy it with a 16-byte load that cannot be forwarded from those stores (a stall of about
   // 20 cycles per call in the pair loop).
-  [[nodiscard]] [[gnu::always_inline]] Vec3 operator()(const Vec3& d) const {
+  [[nodiscard]] SEDPACK_ALWAYS_INLINE Vec3 operator()(const Vec3& d) const {
     return {d.x() - lx * nearbyint_small(d.x() * ilx), d.y() - ly * nearbyint_small(d.y() * ily),
             d.z()};
   }

@@ -13,6 +13,7 @@
 #include <cmath>
 
 #include "sedpack/contact/oriented.hpp"
+#include "sedpack/geometry/forced_inline.hpp"
 
 namespace sedpack {
 
@@ -66,7 +67,7 @@ inline Vec3 solve_G(const OrientedSpheroid& A, const OrientedSpheroid& B, double
 
 /// Largest root t of  aa t^2 + 2 bb t + cc = 0 with bb >= 0, in a cancellation-free form.
 /// A negative discriminant (the line misses, only when not touching) is clamped to zero.
-[[gnu::always_inline]] inline double far_root(double aa, double bb, double cc) {
+SEDPACK_ALWAYS_INLINE inline double far_root(double aa, double bb, double cc) {
   const double disc = std::sqrt(std::max(bb * bb - aa * cc, 0.0));
   const double den = bb + disc;
   return den > 0.0 ? -cc / den : std::sqrt(std::max(-cc / aa, 0.0));
@@ -125,8 +126,8 @@ inline PWContact perram_wertheim(const OrientedSpheroid& A, const OrientedSphero
   // right-hand side components (va, vb); the matrix is kept for the second solve.
   struct System {
     double s, p, q, is, m11, m12, m21, m22, idet;
-    [[gnu::always_inline]] void set(const OrientedSpheroid& a_, const OrientedSpheroid& b_,
-                                    double cab, double l) {
+    SEDPACK_ALWAYS_INLINE void set(const OrientedSpheroid& a_, const OrientedSpheroid& b_,
+                                   double cab, double l) {
       s = (1.0 - l) * a_.a2 + l * b_.a2;
       p = (1.0 - l) * a_.k;
       q = l * b_.k;

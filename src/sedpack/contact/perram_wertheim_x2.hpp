@@ -23,6 +23,7 @@
 #include <cmath>
 
 #include "sedpack/contact/perram_wertheim.hpp"
+#include "sedpack/geometry/forced_inline.hpp"
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -35,7 +36,7 @@ namespace detail {
 using D2 = double __attribute__((vector_size(16)));
 using M2 = long long __attribute__((vector_size(16)));  // lane masks: all ones or zero
 
-[[gnu::always_inline]] inline D2 sqrt2(D2 x) {
+SEDPACK_ALWAYS_INLINE inline D2 sqrt2(D2 x) {
 #if defined(__SSE2__)
   return _mm_sqrt_pd(x);
 #else
@@ -43,14 +44,14 @@ using M2 = long long __attribute__((vector_size(16)));  // lane masks: all ones 
 #endif
 }
 /// std::max(x, y) lane by lane: (x < y) ? y : x.
-[[gnu::always_inline]] inline D2 max2(D2 x, D2 y) {
+SEDPACK_ALWAYS_INLINE inline D2 max2(D2 x, D2 y) {
   return (x < y) ? y : x;
 }
 /// std::min(x, y) lane by lane: (y < x) ? y : x.
-[[gnu::always_inline]] inline D2 min2(D2 x, D2 y) {
+SEDPACK_ALWAYS_INLINE inline D2 min2(D2 x, D2 y) {
   return (y < x) ? y : x;
 }
-[[gnu::always_inline]] inline D2 splat(double v) {
+SEDPACK_ALWAYS_INLINE inline D2 splat(double v) {
   return D2{v, v};
 }
 
@@ -59,7 +60,7 @@ struct V2 {
   D2 x, y, z;
   [[nodiscard]] D2 dot(const V2& o) const { return x * o.x + y * o.y + z * o.z; }
 };
-[[gnu::always_inline]] inline V2 load2(const Vec3& a, const Vec3& b) {
+SEDPACK_ALWAYS_INLINE inline V2 load2(const Vec3& a, const Vec3& b) {
   return {D2{a.x(), b.x()}, D2{a.y(), b.y()}, D2{a.z(), b.z()}};
 }
 
@@ -71,10 +72,10 @@ struct PWPair {
 };
 
 /// See the file comment. B centres must already be the minimum images relative to the A's.
-[[gnu::always_inline]] inline PWPair perram_wertheim_x2(const OrientedSpheroid& A0,
-                                                        const OrientedSpheroid& B0, double guess0,
-                                                        const OrientedSpheroid& A1,
-                                                        const OrientedSpheroid& B1, double guess1) {
+SEDPACK_ALWAYS_INLINE inline PWPair perram_wertheim_x2(const OrientedSpheroid& A0,
+                                                       const OrientedSpheroid& B0, double guess0,
+                                                       const OrientedSpheroid& A1,
+                                                       const OrientedSpheroid& B1, double guess1) {
   using detail::D2;
   using detail::M2;
   using detail::splat;

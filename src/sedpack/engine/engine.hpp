@@ -34,6 +34,7 @@
 #include "sedpack/fluid/fluid_model.hpp"
 #include "sedpack/forces/contact_law.hpp"
 #include "sedpack/forces/drag.hpp"
+#include "sedpack/geometry/forced_inline.hpp"
 #include "sedpack/neighbor/pair_list.hpp"
 #include "sedpack/state/contact_record.hpp"
 #include "sedpack/state/grains.hpp"
@@ -432,7 +433,7 @@ class Engine {
   }
   /// The fluid's forces on grain k (the gather's last part): buoyancy into F, the drag
   /// coefficient beta_ and the fluid velocity u_fluid_, the vorticity torque into T.
-  [[gnu::always_inline]] void add_fluid_forces(std::int64_t k, Vec3& F, Vec3& T) {
+  SEDPACK_ALWAYS_INLINE void add_fluid_forces(std::int64_t k, Vec3& F, Vec3& T) {
     beta_[k] = 0.0;
     if (dry()) return;
     const FluidSample fs = fluid_.sample(static_cast<std::size_t>(k), g_.x[k]);
@@ -666,7 +667,7 @@ class Engine {
   /// (kick_drift's loop), in the same region; when that makes the list stale (or the state
   /// non-finite) the region ends there, and the list is rebuilt and the forces computed after.
   template <bool kShapesSet = false, bool kKick = false, bool kDrift = false>
-  [[gnu::flatten]] void compute_forces(double kick_h = 0.0, double drift_h = 0.0) {
+  SEDPACK_FLATTEN void compute_forces(double kick_h = 0.0, double drift_h = 0.0) {
     static_assert(!kDrift || (kFusedStep && kShapesSet && kKick));
     if constexpr (kKick) ensure_kick_factors(kick_h);
     const auto n = static_cast<std::int64_t>(g_.size());
@@ -972,7 +973,7 @@ class Engine {
   /// kick(h) and store_net_force of grain k (the loop after the gather in compute_forces).
   /// With sleeping on, also the grain's sleep and wake decisions (SleepSettings): per grain,
   /// from its own state only, so the same for any thread count.
-  [[gnu::always_inline]] void kick_store_grain(std::int64_t k, double h) {
+  SEDPACK_ALWAYS_INLINE void kick_store_grain(std::int64_t k, double h) {
     if (free_[k]) return;  // on a long step (synchronize moves it)
     if (g_.fixed[k]) {
       g_.force[k].setZero();
@@ -1119,7 +1120,7 @@ class Engine {
 
   /// kick(hk), then drift(hd), per grain in one pass; also returns pairs_.stale() of the new
   /// positions (the same test, evaluated in the same pass).
-  [[gnu::flatten]] bool kick_drift(double hk, double hd) {
+  SEDPACK_FLATTEN bool kick_drift(double hk, double hd) {
     ensure_kick_factors(hk);
     const auto n = static_cast<std::int64_t>(g_.size());
     const bool have_ref = pairs_.x_ref.size() == g_.size() && pairs_.u_ref.size() == g_.size();
@@ -1132,8 +1133,8 @@ class Engine {
     return (moved & 1) != 0;
   }
   /// kick_drift's work for grain k; sets bad / moved (never clears them).
-  [[gnu::always_inline]] void drift_one(std::int64_t k, double hk, double hd, bool cached_vf,
-                                        bool have_ref, int& bad, int& moved) {
+  SEDPACK_ALWAYS_INLINE void drift_one(std::int64_t k, double hk, double hd, bool cached_vf,
+                                       bool have_ref, int& bad, int& moved) {
     // A grain asleep or on a long step does not move here: its shape (os_) and its motion
     // since the build stand.
     if ((sleeping_ && asleep_[k]) || free_[k]) return;
@@ -1153,7 +1154,7 @@ class Engine {
   }
 
   /// Grain k's motion since the last build (the staleness test and the certificate bound).
-  [[gnu::always_inline]] GrainMotion motion_of(std::int64_t k, const Vec3& u, double skin) const {
+  SEDPACK_ALWAYS_INLINE GrainMotion motion_of(std::int64_t k, const Vec3& u, double skin) const {
     return grain_motion(image_(g_.x[k] - pairs_.x_ref[k]), u, pairs_.u_ref[k],
                         pair_shapes_.turn_lever[k], pair_shapes_.radius[k], skin);
   }
@@ -1259,7 +1260,7 @@ class Engine {
            (motion_[a] + motion_[b]);
   }
   /// -v if neg, else v: the sign bits flipped by a mask (exactly -v; no branch).
-  [[gnu::always_inline]] static Vec3 negate_if(const Vec3& v, bool neg) {
+  SEDPACK_ALWAYS_INLINE static Vec3 negate_if(const Vec3& v, bool neg) {
     const std::uint64_t mask = static_cast<std::uint64_t>(neg) << 63;
     Vec3 out;
     for (int c = 0; c < 3; ++c) {
@@ -1275,7 +1276,7 @@ class Engine {
   static constexpr std::int64_t kPrefetchMinGrains = 20000;
   static constexpr std::int64_t kPairAhead = 32, kGatherAhead = 8;
   /// The second grain's data that pair p's bounding-sphere test and PW will read.
-  [[gnu::always_inline]] void prefetch_pair(std::int64_t p) const {
+  SEDPACK_ALWAYS_INLINE void prefetch_pair(std::int64_t p) const {
     const std::int32_t b = pairs_.j[p];
     __builtin_prefetch(&g_.x[b]);
     __builtin_prefetch(&os_[b]);
@@ -1283,7 +1284,7 @@ class Engine {
     __builtin_prefetch(&motion_[b]);
   }
   /// The incident pairs' loads that grain k's gather will read.
-  [[gnu::always_inline]] void prefetch_gather(std::int64_t k) const {
+  SEDPACK_ALWAYS_INLINE void prefetch_gather(std::int64_t k) const {
     for (std::int32_t e = pairs_.offset[k]; e < pairs_.offset[k + 1]; ++e) {
       const std::int32_t p = pairs_.incident[e];
       __builtin_prefetch(&pairs_.i[p]);

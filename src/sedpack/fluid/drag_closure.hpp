@@ -7,6 +7,7 @@
 
 #include "sedpack/config/params.hpp"
 #include "sedpack/forces/drag.hpp"
+#include "sedpack/geometry/forced_inline.hpp"
 #include "sedpack/geometry/spheroid.hpp"
 
 namespace sedpack {
@@ -20,9 +21,9 @@ struct DragClosure {
   /// beta for the relative velocity rel = u - v of a grain of shape `shape` (constants `ds`) with
   /// symmetry axis `axis`, at fluid volume fraction eps (below 1: the Di Felice correction; 1:
   /// the single-grain law). The projected area is taken normal to rel (+z when rel = 0).
-  [[nodiscard]] [[gnu::always_inline]] double beta(const Vec3& rel, const Spheroid& shape,
-                                                   const Vec3& axis, const DragShape& ds,
-                                                   double eps) const {
+  [[nodiscard]] SEDPACK_ALWAYS_INLINE double beta(const Vec3& rel, const Spheroid& shape,
+                                                  const Vec3& axis, const DragShape& ds,
+                                                  double eps) const {
     const double speed = rel.norm();
     const Vec3 dir = speed > 0.0 ? Vec3(rel / speed) : Vec3(Vec3::UnitZ());
     const double aperp = shape.projected_area(axis, dir);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <concepts>
 
+#include "sedpack/geometry/forced_inline.hpp"
 #include "sedpack/geometry/types.hpp"
 
 namespace sedpack {
@@ -65,10 +66,10 @@ struct LinearSpringDashpot {
     return evaluate(n, overlap, vrel, pair_constants(meff), dt, spring);
   }
 
-  [[nodiscard]] [[gnu::always_inline]] ContactForce evaluate(const Vec3& n, double overlap,
-                                                             const Vec3& vrel,
-                                                             const PairConstants& pc, double dt,
-                                                             Vec3& spring) const {
+  [[nodiscard]] SEDPACK_ALWAYS_INLINE ContactForce evaluate(const Vec3& n, double overlap,
+                                                            const Vec3& vrel,
+                                                            const PairConstants& pc, double dt,
+                                                            Vec3& spring) const {
     ContactForce out;
     const double vn_sep = vrel.dot(n);  // > 0 when separating
     const double cn = pc.cn;

@@ -10,6 +10,7 @@
 
 #include <cmath>
 
+#include "sedpack/geometry/forced_inline.hpp"
 #include "sedpack/geometry/spheroid.hpp"
 
 namespace sedpack {
@@ -44,9 +45,9 @@ struct DragShape {
 /// beta in F_D = beta (u - v) for relative speed `speed` = |u - v| >= 0 and projected area a_perp
 /// (perpendicular to the relative flow); `area` is the area the drag force is referred to
 /// (a_perp for fluid.drag_area = "projected", pi dv^2/4 for "equivalent").
-[[nodiscard]] [[gnu::always_inline]] inline double drag_beta(double rho_f, double eta, double speed,
-                                                             double a_perp, double area,
-                                                             const DragShape& d) {
+[[nodiscard]] SEDPACK_ALWAYS_INLINE inline double drag_beta(double rho_f, double eta, double speed,
+                                                            double a_perp, double area,
+                                                            const DragShape& d) {
   const double phi_perp = d.ref_area / a_perp;
   // 1/2 rho A |w| C_D, with the 1/Re terms multiplied out: finite for eta -> 0 and |w| -> 0.
   const double viscous = (8.0 / std::sqrt(phi_perp) + 16.0 * d.sqrt_phi_inv) * eta / d.dv;

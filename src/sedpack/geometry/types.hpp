@@ -5,6 +5,8 @@
 #include <Eigen/Geometry>
 #include <numbers>
 
+#include "sedpack/geometry/forced_inline.hpp"
+
 namespace sedpack {
 
 using Vec3 = Eigen::Vector3d;
@@ -24,14 +26,14 @@ inline constexpr double kPi = std::numbers::pi;
 /// _transformVector, whose expression and order of operations this is (so the same bits), is
 /// not inlined into the engine's large loops, where the call and the vectors passed through
 /// memory cost more than its 30 flops.
-[[nodiscard]] [[gnu::always_inline]] inline Vec3 rotate(const Quat& q, const Vec3& v) {
+[[nodiscard]] SEDPACK_ALWAYS_INLINE inline Vec3 rotate(const Quat& q, const Vec3& v) {
   const Vec3 qv = q.vec();
   Vec3 uv = qv.cross(v);
   uv += uv;
   return v + q.w() * uv + qv.cross(uv);
 }
 /// q.conjugate() * v: v rotated by the inverse of the unit quaternion q (same bits as Eigen).
-[[nodiscard]] [[gnu::always_inline]] inline Vec3 rotate_inverse(const Quat& q, const Vec3& v) {
+[[nodiscard]] SEDPACK_ALWAYS_INLINE inline Vec3 rotate_inverse(const Quat& q, const Vec3& v) {
   return rotate(q.conjugate(), v);
 }
 
