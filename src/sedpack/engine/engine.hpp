@@ -31,6 +31,7 @@
 #include "sedpack/contact/perram_wertheim.hpp"
 #include "sedpack/contact/perram_wertheim_x2.hpp"
 #include "sedpack/engine/archive.hpp"
+#include "sedpack/fluid/drag_closure.hpp"
 #include "sedpack/fluid/fluid_model.hpp"
 #include "sedpack/forces/contact_law.hpp"
 #include "sedpack/forces/drag.hpp"
@@ -142,7 +143,11 @@ template <ContactLaw Law, FluidModelPolicy Fluid, class Timers = NoPhaseTimers>
 class Engine {
  public:
   Engine(Grains grains, const EngineSettings& s, const Law& law, Fluid fluid)
-      : g_(std::move(grains)), s_(s), law_(law), fluid_(std::move(fluid)) {
+      : g_(std::move(grains)),
+        s_(s),
+        law_(law),
+        fluid_(std::move(fluid)),
+        drag_closure_{s.fluid_density, s.viscosity, s.drag_area} {
     const std::size_t n = g_.size();
     inv_mass_.resize(n);
     drag_.resize(n);
@@ -355,9 +360,9 @@ class Engine {
       compute_forces();
     }
     if constexpr (kFusedStep) {
-      // The whole step in one parallel region while the list stays fresh (compute_forces).
+      // The whole step in one parallel region while the list stays fresh (step_region).
       prepare_pairs(false);  // sizes only
-      compute_forces<true, true, true>(0.5 * dt, dt);
+      step_region<true, true, true>(0.5 * dt, dt);
       return;
     }
     double t0 = clock();
@@ -371,7 +376,7 @@ class Engine {
     t0 = lap(Phase::Neighbour, t0);
     // The shapes were set by kick_drift; the second kick and store_net_forces run in the same
     // parallel region as the forces.
-    compute_forces<true, true>(0.5 * dt);
+    forces_then_kick(0.5 * dt);
   }
 
   /// Picks the grains of the next long step (MultirateSettings): per grain, from the current
@@ -439,14 +444,7 @@ class Engine {
     const FluidSample fs = fluid_.sample(static_cast<std::size_t>(k), g_.x[k]);
     F -= volume_[k] * fs.grad_p;  // pressure gradient: buoyancy in a fluid at rest
     const Vec3 rel = fs.u - g_.v[k];
-    const double speed = rel.norm();
-    const Vec3 dir = speed > 0.0 ? Vec3(rel / speed) : Vec3(Vec3::UnitZ());
-    const double aperp = g_.shape[k].projected_area(os_[k].u, dir);
-    const double area = s_.drag_area == DragArea::Projected ? aperp : drag_[k].ref_area;
-    beta_[k] =
-        fs.eps < 1.0
-            ? di_felice_beta(s_.fluid_density, s_.viscosity, speed, aperp, area, drag_[k], fs.eps)
-            : drag_beta(s_.fluid_density, s_.viscosity, speed, aperp, area, drag_[k]);
+    beta_[k] = drag_closure_.beta(rel, g_.shape[k], os_[k].u, drag_[k], fs.eps);
     u_fluid_[k] = fs.u;
     T += gamma_[k] * fs.half_curl;
     fluid_.deposit(static_cast<std::size_t>(k), beta_[k] * rel, beta_[k]);
@@ -660,28 +658,54 @@ class Engine {
     o.u = u;
   }
 
-  /// Forces of the current state; kShapesSet: os_ is already up to date (kick_drift sets it).
-  /// kKick: then the kick over kick_h and the net forces too (kick_store's loop, in the same
-  /// parallel region: one fork/join less per step), unless the overlap ran away.
-  /// kDrift (kFusedStep only): first the first kick over kick_h and the drift over drift_h
-  /// (kick_drift's loop), in the same region; when that makes the list stale (or the state
-  /// non-finite) the region ends there, and the list is rebuilt and the forces computed after.
-  template <bool kShapesSet = false, bool kKick = false, bool kDrift = false>
-  SEDPACK_FLATTEN void compute_forces(double kick_h = 0.0, double drift_h = 0.0) {
+  /// Forces of the current state, nothing moved (a fresh or loaded state, after a rebuild).
+  void compute_forces() {
+    step_region<false, false, false>();
+  }
+  /// The forces of the drifted state (os_ set by the drift), then the second kick over h.
+  void forces_then_kick(double h) {
+    step_region<true, true, false>(h);
+  }
+
+  /// The constants of one pass of the pair loop.
+  struct PairPass {
+    MinimumImage image;  ///< a local copy: the pair loop's stores cannot alias it
+    double dt;
+    bool slots_dirty;  ///< every pair's slots are rewritten (after a build or a load)
+    /// A pair of two still grains (asleep or fixed) keeps its last evaluation.
+    bool may_freeze;
+    bool long_step;  ///< grains on a long step (free_) cannot touch anything
+    bool prefetch;
+  };
+
+  /// One parallel region of a step, in its phases:
+  ///   kDrift (kFusedStep only): the first kick over kick_h and the drift over drift_h
+  ///     (drift_one); when that makes the list stale (or the state non-finite) the region ends
+  ///     there, and the list is rebuilt and the forces computed after, in a region of their own;
+  ///   !kShapesSet: the oriented shapes os_ (the drift sets them otherwise);
+  ///   the pair forces, in blocks of pairs (pair_block: broad phase, narrow phase, contact law);
+  ///   the body forces per grain (gather_grain: the incident pair forces in fixed order, the
+  ///     floor, gravity, buoyancy and drag);
+  ///   kKick: the second kick over kick_h and the net forces (kick_store_grain), unless the
+  ///     overlap ran away.
+  /// Then the runaway check.
+  template <bool kShapesSet, bool kKick, bool kDrift>
+  SEDPACK_FLATTEN void step_region(double kick_h = 0.0, double drift_h = 0.0) {
     static_assert(!kDrift || (kFusedStep && kShapesSet && kKick));
     if constexpr (kKick) ensure_kick_factors(kick_h);
     const auto n = static_cast<std::int64_t>(g_.size());
-    const double dt = s_.dt;
     double t0 = clock();
     int bad = 0, moved = 0;
     const bool have_ref = pairs_.x_ref.size() == g_.size() && pairs_.u_ref.size() == g_.size();
     const bool cached_vf = kick_vf_h_ == kick_h;
     if constexpr (kDrift) moved = have_ref ? 0 : 1;
-    kick_vf_h_ = -1.0;          // beta_ changes
-    fluid_.begin_step(g_, dt);  // (a no-op when kDrift)
+    kick_vf_h_ = -1.0;             // beta_ changes
+    fluid_.begin_step(g_, s_.dt);  // (a no-op when kDrift)
     const auto np = static_cast<std::int64_t>(pairs_.size());
     double overlap_max = 0.0;  // the largest pair_overlap_ (a max is exact: any order, same bits)
-    const bool prefetch = n >= kPrefetchMinGrains;
+    const PairPass pass{image_,          s_.dt,
+                        slots_dirty_,    sleeping_ && !slots_dirty_,
+                        macro_left_ > 0, n >= kPrefetchMinGrains};
 #pragma omp parallel if (parallel_)
     {
       if constexpr (kDrift) {
@@ -693,193 +717,21 @@ class Engine {
       }
       // bad and moved are complete for every thread since the drift loop's barrier.
       if (!kDrift || (bad | (moved & 1)) == 0) {
-        const MinimumImage image = image_;  // a local copy: the pair loop's stores cannot alias it
-        const bool slots_dirty = slots_dirty_;
-        // A pair of two still grains (asleep or fixed) keeps its last evaluation, unless the
-        // slots are to be rewritten (after a build or a load every pair is evaluated once).
-        const bool may_freeze = sleeping_ && !slots_dirty;
-        const bool long_step = macro_left_ > 0;
         if constexpr (!kShapesSet) {
 #pragma omp for schedule(static)
           for (std::int64_t k = 0; k < n; ++k) set_shape(k, long_axis(g_.q[k]));
           lap_in_region(Phase::Shapes, t0);
         }
-        // ---- pair loop: bounding spheres, then the narrow phase (PW) ----
-        // (The mid phase, bounding capsules, is in the pair-list rebuild: neighbor/pair_list.hpp.)
-        // In blocks of kPairBlock pairs, one phase at a time: the bounding-sphere test over the
-        // block's pairs lists the survivors, PW runs over those and lists the touching ones, the
-        // contact law runs over these. Each pair gets exactly the operations of a pair-by-pair loop
-        // (results are per pair, so the same bits); the pass/fail branches that a pair-by-pair loop
-        // mispredicts for about a third of the pairs become loop counts.
         const std::int64_t nblocks = (np + kPairBlock - 1) / kPairBlock;
 #pragma omp for schedule(static) reduction(max : overlap_max)
-        for (std::int64_t blk = 0; blk < nblocks; ++blk) {
-          const std::int64_t p0 = blk * kPairBlock;
-          const int len = static_cast<int>(std::min<std::int64_t>(kPairBlock, np - p0));
-          std::int32_t cand[kPairBlock];
-          Vec3 cand_d[kPairBlock];
-          int nc = 0;
-          std::uint8_t was_on[kPairBlock];
-          for (int m = 0; m < len; ++m) {
-            const std::int64_t p = p0 + m;
-            was_on[m] = slots_dirty ? 1 : pair_active_[p];
-            if (prefetch && p + kPairAhead < np) prefetch_pair(p + kPairAhead);
-            const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
-            if (may_freeze && (still_[a] & still_[b]) != 0) {
-              // Frozen: pair_active_ and the slots stand; its overlap still counts in the max.
-              overlap_max = std::max(overlap_max, pair_overlap_[p]);
-              continue;
-            }
-            pair_active_[p] = 0;
-            if (long_step && (free_[a] | free_[b]) != 0) continue;  // cannot touch (is_free)
-            const Vec3 d = image(g_.x[b] - g_.x[a]);
-            const double rr = pair_shapes_.radius[a] + pair_shapes_.radius[b];
-            // Only the bounding spheres: the list holds just the pairs whose capsules were within
-            // the skin at the rebuild (the capsule test is done there), and of these ~80 % still
-            // overlap, so testing the capsules again here cost more (three dependent divisions and
-            // unpredictable clamps per pair) than the PW solves it saved, which prove the other
-            // ~20 % apart at their first iterate (docs/PERFORMANCE.md, "A shorter list, the exact
-            // drift, separation certificates").
-            // A pair with a separation certificate (PairList::gap) cannot touch while the two
-            // grains' motions since the build add up to less than the certified gap: no PW solve.
-            const bool pass = d.squaredNorm() < rr * rr && motion_[a] + motion_[b] >= pairs_.gap[p];
-            cand[nc] = static_cast<std::int32_t>(p);
-            cand_d[nc] = d;
-            nc += pass ? 1 : 0;
-          }
-          struct Touch {
-            std::int32_t p;
-            Vec3 normal, point, cb;
-            double overlap;
-          };
-          Touch touch[kPairBlock];
-          int nt = 0;
-          // Pairs proven apart stop early (kPairLoopPW): the 40 % of PW solves in a settled bed
-          // that end not touching cost one iteration instead of two or three.
-          const auto record = [&](std::int32_t p, std::int32_t a, std::int32_t b,
-                                  const PWContact& pw, const Vec3& cb) {
-            pairs_.lambda[p] = pw.lambda;
-            pairs_.gap[p] = certified_gap(pw, a, b);
-            touch[nt] = {p, pw.normal, pw.point, cb, pw.overlap};
-            nt += pw.touching ? 1 : 0;
-          };
-          // Two candidates at a time through the two-lane solver (perram_wertheim_x2.hpp: the
-          // scalar solver's result bit for bit, for the one-iteration warm starts that are almost
-          // all of a settled bed's solves); a lane it does not finish, and an odd last candidate,
-          // take the scalar solver.
-          int mc = 0;
-          for (; mc + 1 < nc; mc += 2) {
-            const std::int32_t pair0 = cand[mc], pair1 = cand[mc + 1];
-            const std::int32_t a0 = pairs_.i[pair0], b0 = pairs_.j[pair0];
-            const std::int32_t a1 = pairs_.i[pair1], b1 = pairs_.j[pair1];
-            OrientedSpheroid B0 = os_[b0], B1 = os_[b1];
-            B0.c = g_.x[a0] + cand_d[mc];
-            B1.c = g_.x[a1] + cand_d[mc + 1];
-            const PWPair two = perram_wertheim_x2(os_[a0], B0, pairs_.lambda[pair0], os_[a1], B1,
-                                                  pairs_.lambda[pair1]);
-            record(pair0, a0, b0,
-                   two.done[0] ? two.c[0]
-                               : perram_wertheim(os_[a0], B0, pairs_.lambda[pair0], kPairLoopPW),
-                   B0.c);
-            record(pair1, a1, b1,
-                   two.done[1] ? two.c[1]
-                               : perram_wertheim(os_[a1], B1, pairs_.lambda[pair1], kPairLoopPW),
-                   B1.c);
-          }
-          if (mc < nc) {
-            const std::int32_t p = cand[mc];
-            const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
-            OrientedSpheroid B = os_[b];
-            B.c = g_.x[a] + cand_d[mc];
-            record(p, a, b, perram_wertheim(os_[a], B, pairs_.lambda[p], kPairLoopPW), B.c);
-          }
-          for (int m = 0; m < nt; ++m) {
-            const Touch& tc = touch[m];
-            const std::int32_t p = tc.p;
-            const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
-            const Vec3 ra = tc.point - g_.x[a];
-            const Vec3 rb = tc.point - tc.cb;
-            const Vec3 vrel = (g_.v[b] + g_.w[b].cross(rb)) - (g_.v[a] + g_.w[a].cross(ra));
-            const ContactForce cf =
-                law_.evaluate(tc.normal, tc.overlap, vrel, pair_law_[p], dt, pairs_.spring[p]);
-            pair_active_[p] = 1;
-            pair_force_[p] = cf.on_b;
-            pair_torque_a_[p] = ra.cross(-cf.on_b);
-            pair_torque_b_[p] = rb.cross(cf.on_b);
-            pair_fn_[p] = cf.fn;
-            pair_ft_[p] = cf.ft;
-            pair_overlap_[p] =
-                tc.overlap / std::min(pair_shapes_.inner_radius[a], pair_shapes_.inner_radius[b]);
-            overlap_max = std::max(overlap_max, pair_overlap_[p]);  // as before: a NaN is skipped
-          }
-          // A pair not in contact holds +0 spring, force and torques. Only a pair that was in
-          // contact at the last evaluation can hold anything else (the others were zeroed when
-          // their contact ended; after a rebuild or a load, slots_dirty_ makes every pair count as
-          // such). Contacts that end are rare, so the branch is predictable and the loop writes
-          // almost nothing.
-          for (int m = 0; m < len; ++m) {
-            const std::int64_t p = p0 + m;
-            if (was_on[m] && !pair_active_[p]) {
-              pair_overlap_[p] = 0.0;
-              pairs_.spring[p].setZero();
-              pair_force_[p].setZero();
-              pair_torque_a_[p].setZero();
-              pair_torque_b_[p].setZero();
-            }
-          }
-        }
+        for (std::int64_t blk = 0; blk < nblocks; ++blk) pair_block(blk, np, pass, overlap_max);
         lap_in_region(Phase::PairLoop, t0);
-        // ---- per-grain gather in fixed pair order, floor, body and fluid forces ----
-        // No barrier after it: the kick below reads only what the gather wrote for the same
-        // grain, and two static-schedule loops over the same n in one region give each thread the
-        // same grains (OpenMP guarantees it), so every grain is kicked by the thread that gathered
-        // it. (Without the kick, the region's end is the barrier.)
+        // No barrier after the gather: the kick below reads only what the gather wrote for the
+        // same grain, and two static-schedule loops over the same n in one region give each
+        // thread the same grains (OpenMP guarantees it), so every grain is kicked by the thread
+        // that gathered it. (Without the kick, the region's end is the barrier.)
 #pragma omp for schedule(static) nowait
-        for (std::int64_t k = 0; k < n; ++k) {
-          floor_active_[k] = 0;
-          floor_fn_[k] = 0.0;
-          floor_ft_[k] = 0.0;
-          if (free_[k]) continue;  // on a long step: the forces of its first step stand
-          if (g_.fixed[k]) {
-            f_ext_[k].setZero();
-            t_ext_[k].setZero();
-            beta_[k] = 0.0;
-            continue;
-          }
-          Vec3 F = g_.mass[k] * s_.gravity;
-          Vec3 T = Vec3::Zero();
-          // Every incident pair is added, without a branch: a pair not in contact holds +0 (set
-          // by the pair loop), and adding a zero leaves F and T unchanged bit for bit, because
-          // neither can be -0 (both start at +0 or a non-zero value, and a sum of non-zero terms
-          // that cancels is +0). F - f is F + (-f) exactly, so the sign flip is the subtraction.
-          if (prefetch && k + kGatherAhead < n) prefetch_gather(k + kGatherAhead);
-          for (std::int32_t e = pairs_.offset[k]; e < pairs_.offset[k + 1]; ++e) {
-            const std::int32_t p = pairs_.incident[e];
-            const bool first = pairs_.i[p] == k;
-            F += negate_if(pair_force_[p], first);
-            T += first ? pair_torque_a_[p] : pair_torque_b_[p];
-          }
-          // A grain whose centre is 2b or more above the floor cannot touch it (its lowest point
-          // is at most b below the centre): no need to solve for its lowest point.
-          FloorContact fc;  // not touching
-          if (g_.x[k].z() - s_.floor_z < floor_reach_[k]) fc = floor_contact(os_[k], s_.floor_z);
-          if (fc.touching) {
-            const Vec3 r = fc.point - g_.x[k];
-            const Vec3 vrel = -(g_.v[k] + g_.w[k].cross(r));  // floor relative to grain
-            const ContactForce cf = law_.evaluate(-Vec3::UnitZ(), fc.overlap, vrel, floor_law_[k],
-                                                  dt, floor_spring_[k]);
-            F -= cf.on_b;
-            T += r.cross(-cf.on_b);
-            floor_active_[k] = 1;
-            floor_fn_[k] = cf.fn;
-            floor_ft_[k] = cf.ft;
-          } else {
-            floor_spring_[k].setZero();
-          }
-          add_fluid_forces(k, F, T);
-          f_ext_[k] = F;
-          t_ext_[k] = T;
-        }
+        for (std::int64_t k = 0; k < n; ++k) gather_grain(k, n, pass);
         lap_in_region(Phase::Gather, t0);
         if constexpr (kKick) {
           // overlap_max, the pair loop's reduction, is complete for every thread since that
@@ -901,7 +753,7 @@ class Engine {
         double t1 = clock();
         prepare_pairs(true);
         lap(Phase::Neighbour, t1);
-        compute_forces<true, true>(kick_h);
+        forces_then_kick(kick_h);
         return;
       }
     }
@@ -915,6 +767,213 @@ class Engine {
     }
     forces_valid_ = true;
     if constexpr (kKick) kick_vf_h_ = kick_h;  // stored by the kick (kick_grain)
+  }
+
+  /// A pair of the narrow phase's output: in contact, with its geometry.
+  struct Touch {
+    std::int32_t p;
+    Vec3 normal, point, cb;
+    double overlap;
+  };
+
+  /// The pair forces of block `blk` (pairs blk * kPairBlock ...), one phase at a time: the broad
+  /// phase lists the pairs that may touch, the narrow phase (PW) those that do, the contact law
+  /// runs over these, and the slots of contacts that ended are cleared. Each pair gets exactly
+  /// the operations of a pair-by-pair loop (results are per pair, so the same bits); the
+  /// pass/fail branches that a pair-by-pair loop mispredicts for about a third of the pairs
+  /// become loop counts. (The mid phase, bounding capsules, is in the pair-list rebuild:
+  /// neighbor/pair_list.hpp.)
+  SEDPACK_ALWAYS_INLINE void pair_block(std::int64_t blk, std::int64_t np, const PairPass& pass,
+                                        double& overlap_max) {
+    const std::int64_t p0 = blk * kPairBlock;
+    const int len = static_cast<int>(std::min<std::int64_t>(kPairBlock, np - p0));
+    std::int32_t cand[kPairBlock];
+    Vec3 cand_d[kPairBlock];
+    std::uint8_t was_on[kPairBlock];
+    const int nc = broad_phase(p0, len, pass, cand, cand_d, was_on, overlap_max);
+    Touch touch[kPairBlock];
+    const int nt = narrow_phase(cand, cand_d, nc, touch);
+    apply_contact_law(touch, nt, pass.dt, overlap_max);
+    clear_ended_contacts(p0, len, was_on);
+  }
+
+  /// Broad phase of a block: bounding spheres and separation certificates. Returns the number of
+  /// candidates, listed in cand (pair) and cand_d (minimum-image centre offset); was_on records
+  /// which pairs held a contact before.
+  SEDPACK_ALWAYS_INLINE int broad_phase(std::int64_t p0, int len, const PairPass& pass,
+                                        std::int32_t* cand, Vec3* cand_d, std::uint8_t* was_on,
+                                        double& overlap_max) {
+    const std::int64_t np = static_cast<std::int64_t>(pairs_.size());
+    int nc = 0;
+    for (int m = 0; m < len; ++m) {
+      const std::int64_t p = p0 + m;
+      was_on[m] = pass.slots_dirty ? 1 : pair_active_[p];
+      if (pass.prefetch && p + kPairAhead < np) prefetch_pair(p + kPairAhead);
+      const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
+      if (pass.may_freeze && (still_[a] & still_[b]) != 0) {
+        // Frozen: pair_active_ and the slots stand; its overlap still counts in the max.
+        overlap_max = std::max(overlap_max, pair_overlap_[p]);
+        continue;
+      }
+      pair_active_[p] = 0;
+      if (pass.long_step && (free_[a] | free_[b]) != 0) continue;  // cannot touch (is_free)
+      const Vec3 d = pass.image(g_.x[b] - g_.x[a]);
+      const double rr = pair_shapes_.radius[a] + pair_shapes_.radius[b];
+      // Only the bounding spheres: the list holds just the pairs whose capsules were within the
+      // skin at the rebuild (the capsule test is done there), and of these ~80 % still overlap,
+      // so testing the capsules again here cost more (three dependent divisions and
+      // unpredictable clamps per pair) than the PW solves it saved, which prove the other ~20 %
+      // apart at their first iterate (docs/PERFORMANCE.md, "A shorter list, the exact drift,
+      // separation certificates").
+      // A pair with a separation certificate (PairList::gap) cannot touch while the two grains'
+      // motions since the build add up to less than the certified gap: no PW solve.
+      const bool pass_test = d.squaredNorm() < rr * rr && motion_[a] + motion_[b] >= pairs_.gap[p];
+      cand[nc] = static_cast<std::int32_t>(p);
+      cand_d[nc] = d;
+      nc += pass_test ? 1 : 0;
+    }
+    return nc;
+  }
+
+  /// Narrow phase: PW over the candidates, warm-started from the pair history; the pairs in
+  /// contact go to `touch`. Returns their number. Pairs proven apart stop early (kPairLoopPW):
+  /// the 40 % of PW solves in a settled bed that end not touching cost one iteration instead of
+  /// two or three. Two candidates at a time go through the two-lane solver
+  /// (perram_wertheim_x2.hpp: the scalar solver's result bit for bit, for the one-iteration warm
+  /// starts that are almost all of a settled bed's solves); a lane it does not finish, and an odd
+  /// last candidate, take the scalar solver.
+  SEDPACK_ALWAYS_INLINE int narrow_phase(const std::int32_t* cand, const Vec3* cand_d, int nc,
+                                         Touch* touch) {
+    int nt = 0;
+    const auto record = [&](std::int32_t p, std::int32_t a, std::int32_t b, const PWContact& pw,
+                            const Vec3& cb) {
+      pairs_.lambda[p] = pw.lambda;
+      pairs_.gap[p] = certified_gap(pw, a, b);
+      touch[nt] = {p, pw.normal, pw.point, cb, pw.overlap};
+      nt += pw.touching ? 1 : 0;
+    };
+    int mc = 0;
+    for (; mc + 1 < nc; mc += 2) {
+      const std::int32_t pair0 = cand[mc], pair1 = cand[mc + 1];
+      const std::int32_t a0 = pairs_.i[pair0], b0 = pairs_.j[pair0];
+      const std::int32_t a1 = pairs_.i[pair1], b1 = pairs_.j[pair1];
+      OrientedSpheroid B0 = os_[b0], B1 = os_[b1];
+      B0.c = g_.x[a0] + cand_d[mc];
+      B1.c = g_.x[a1] + cand_d[mc + 1];
+      const PWPair two =
+          perram_wertheim_x2(os_[a0], B0, pairs_.lambda[pair0], os_[a1], B1, pairs_.lambda[pair1]);
+      record(
+          pair0, a0, b0,
+          two.done[0] ? two.c[0] : perram_wertheim(os_[a0], B0, pairs_.lambda[pair0], kPairLoopPW),
+          B0.c);
+      record(
+          pair1, a1, b1,
+          two.done[1] ? two.c[1] : perram_wertheim(os_[a1], B1, pairs_.lambda[pair1], kPairLoopPW),
+          B1.c);
+    }
+    if (mc < nc) {
+      const std::int32_t p = cand[mc];
+      const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
+      OrientedSpheroid B = os_[b];
+      B.c = g_.x[a] + cand_d[mc];
+      record(p, a, b, perram_wertheim(os_[a], B, pairs_.lambda[p], kPairLoopPW), B.c);
+    }
+    return nt;
+  }
+
+  /// The contact law over the pairs in contact: force and torques into the pair's slots, the
+  /// overlap ratio into the runaway maximum.
+  SEDPACK_ALWAYS_INLINE void apply_contact_law(const Touch* touch, int nt, double dt,
+                                               double& overlap_max) {
+    for (int m = 0; m < nt; ++m) {
+      const Touch& tc = touch[m];
+      const std::int32_t p = tc.p;
+      const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
+      const Vec3 ra = tc.point - g_.x[a];
+      const Vec3 rb = tc.point - tc.cb;
+      const Vec3 vrel = (g_.v[b] + g_.w[b].cross(rb)) - (g_.v[a] + g_.w[a].cross(ra));
+      const ContactForce cf =
+          law_.evaluate(tc.normal, tc.overlap, vrel, pair_law_[p], dt, pairs_.spring[p]);
+      pair_active_[p] = 1;
+      pair_force_[p] = cf.on_b;
+      pair_torque_a_[p] = ra.cross(-cf.on_b);
+      pair_torque_b_[p] = rb.cross(cf.on_b);
+      pair_fn_[p] = cf.fn;
+      pair_ft_[p] = cf.ft;
+      pair_overlap_[p] =
+          tc.overlap / std::min(pair_shapes_.inner_radius[a], pair_shapes_.inner_radius[b]);
+      overlap_max = std::max(overlap_max, pair_overlap_[p]);  // a NaN is skipped
+    }
+  }
+
+  /// A pair not in contact holds +0 spring, force and torques. Only a pair that was in contact at
+  /// the last evaluation can hold anything else (the others were zeroed when their contact ended;
+  /// after a rebuild or a load, slots_dirty_ makes every pair count as such). Contacts that end
+  /// are rare, so the branch is predictable and the loop writes almost nothing.
+  SEDPACK_ALWAYS_INLINE void clear_ended_contacts(std::int64_t p0, int len,
+                                                  const std::uint8_t* was_on) {
+    for (int m = 0; m < len; ++m) {
+      const std::int64_t p = p0 + m;
+      if (was_on[m] && !pair_active_[p]) {
+        pair_overlap_[p] = 0.0;
+        pairs_.spring[p].setZero();
+        pair_force_[p].setZero();
+        pair_torque_a_[p].setZero();
+        pair_torque_b_[p].setZero();
+      }
+    }
+  }
+
+  /// Body forces of grain k: gravity, the incident pair forces in fixed pair order, the floor
+  /// contact, and the fluid's buoyancy and drag, into f_ext_ and t_ext_.
+  SEDPACK_ALWAYS_INLINE void gather_grain(std::int64_t k, std::int64_t n, const PairPass& pass) {
+    floor_active_[k] = 0;
+    floor_fn_[k] = 0.0;
+    floor_ft_[k] = 0.0;
+    if (free_[k]) return;  // on a long step: the forces of its first step stand
+    if (g_.fixed[k]) {
+      f_ext_[k].setZero();
+      t_ext_[k].setZero();
+      beta_[k] = 0.0;
+      return;
+    }
+    Vec3 F = g_.mass[k] * s_.gravity;
+    Vec3 T = Vec3::Zero();
+    // Every incident pair is added, without a branch: a pair not in contact holds +0 (set by the
+    // pair loop), and adding a zero leaves F and T unchanged bit for bit, because neither can be
+    // -0 (both start at +0 or a non-zero value, and a sum of non-zero terms that cancels is +0).
+    // F - f is F + (-f) exactly, so the sign flip is the subtraction.
+    if (pass.prefetch && k + kGatherAhead < n) prefetch_gather(k + kGatherAhead);
+    for (std::int32_t e = pairs_.offset[k]; e < pairs_.offset[k + 1]; ++e) {
+      const std::int32_t p = pairs_.incident[e];
+      const bool first = pairs_.i[p] == k;
+      F += negate_if(pair_force_[p], first);
+      T += first ? pair_torque_a_[p] : pair_torque_b_[p];
+    }
+    add_floor_force(k, pass.dt, F, T);
+    add_fluid_forces(k, F, T);
+    f_ext_[k] = F;
+    t_ext_[k] = T;
+  }
+
+  /// The floor contact of grain k into F and T. A grain whose centre is 2 max(a, b) or more above
+  /// the floor cannot touch it: no need to solve for its lowest point.
+  SEDPACK_ALWAYS_INLINE void add_floor_force(std::int64_t k, double dt, Vec3& F, Vec3& T) {
+    FloorContact fc;  // not touching
+    if (g_.x[k].z() - s_.floor_z < floor_reach_[k]) fc = floor_contact(os_[k], s_.floor_z);
+    if (fc.touching) {
+      const Vec3 r = fc.point - g_.x[k];
+      const Vec3 vrel = -(g_.v[k] + g_.w[k].cross(r));  // floor relative to grain
+      const ContactForce cf =
+          law_.evaluate(-Vec3::UnitZ(), fc.overlap, vrel, floor_law_[k], dt, floor_spring_[k]);
+      F -= cf.on_b;
+      T += r.cross(-cf.on_b);
+      floor_active_[k] = 1;
+      floor_fn_[k] = cf.fn;
+      floor_ft_[k] = cf.ft;
+    } else {
+      floor_spring_[k].setZero();
+    }
   }
 
   /// The rotational drag factors of a kick over h: rate_c = gamma / I_c and h (1 - e^-x) / x with
@@ -970,7 +1029,7 @@ class Engine {
     if constexpr (kStoreW) g_.w[k] = rotate(g_.q[k], L.cwiseQuotient(g_.inertia[k]));
   }
 
-  /// kick(h) and store_net_force of grain k (the loop after the gather in compute_forces).
+  /// kick(h) and store_net_force of grain k (the loop after the gather in step_region).
   /// With sleeping on, also the grain's sleep and wake decisions (SleepSettings): per grain,
   /// from its own state only, so the same for any thread count.
   SEDPACK_ALWAYS_INLINE void kick_store_grain(std::int64_t k, double h) {
@@ -1332,7 +1391,8 @@ class Engine {
   // cold per-grain constants
   std::vector<double> inv_mass_, gamma_, weight_ref_;
   std::vector<DragShape> drag_;
-  PairShapes pair_shapes_;  ///< bounding radius and capsule per grain (list, pair loop, motion)
+  DragClosure drag_closure_;  ///< the fluid's part of the drag law (s_'s density, viscosity, area)
+  PairShapes pair_shapes_;    ///< bounding radius and capsule per grain (list, pair loop, motion)
   std::vector<std::uint8_t> symmetric_top_;    ///< I_1 == I_2: the exact symmetric-top drift
   std::vector<double> inv_iperp_, spin_coef_;  ///< 1 / I_perp and 1/I_3 - 1/I_perp
   std::vector<OrientedSpheroid> shape_os_;     ///< shape scalars of os_ (centre and axis unset)

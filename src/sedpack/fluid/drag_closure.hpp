@@ -1,8 +1,8 @@
 // The drag closure of the grain-fluid coupling (docs/PHYSICS.md section 7, docs/FLUID.md): the
 // coefficient beta of F_D = beta (u - v) of one grain, from its relative velocity, its shape and
-// orientation, and the local fluid volume fraction. The Stokes model uses it for the fixed grains,
-// which the engine does not integrate; the engine's gather (Engine::add_fluid_forces) applies the
-// same law with the same operations, written out in its hot loop.
+// orientation, and the local fluid volume fraction. One function for the engine's gather (every
+// mobile grain) and the Stokes model (the fixed grains, which the engine does not integrate), so
+// both apply the same law with the same operations.
 #pragma once
 
 #include "sedpack/config/params.hpp"
