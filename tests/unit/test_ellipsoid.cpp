@@ -1,7 +1,9 @@
 // Triaxial ellipsoids (docs/PHYSICS.md, "Triaxial ellipsoids"): the geometry of
 // geometry/ellipsoid.hpp against numerical integration, Monte Carlo and published values, and the
 // 3x3 Perram-Wertheim solver against the spheroid solver (for spheroids), exact sphere overlaps
-// and the brute-force penetration depth (for triaxial pairs).
+// and the brute-force penetration depth (for triaxial pairs); the EllipsoidShape policy
+// (contact/shape_policy.hpp) against SpheroidShape on spheroids and its floor contact against the
+// tangency conditions.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -11,6 +13,7 @@
 
 #include "sedpack/contact/perram_wertheim.hpp"
 #include "sedpack/contact/perram_wertheim_3x3.hpp"
+#include "sedpack/contact/shape_policy.hpp"
 #include "sedpack/geometry/ellipsoid.hpp"
 #include "sedpack/geometry/spheroid.hpp"
 #include "support/penetration_depth.hpp"
@@ -338,5 +341,87 @@ TEST(PerramWertheim3x3, BoundingSpheresNeverRejectATouchingPair) {
     const OrientedEllipsoid A(eA, Vec3::Zero(), random_rotation(rng)),
         B(eB, d, random_rotation(rng));
     ASSERT_TRUE(perram_wertheim_3x3(A, B).touching);
+  }
+}
+
+// EllipsoidShape on spheroids (ax = ay) is SpheroidShape: the same pair contact (to the 3x3
+// solver's agreement with the 2x2 one) and the same floor contact, for grains placed by each
+// policy's body and place from the same centre and orientation.
+TEST(EllipsoidShape, IsTheSpheroidShapeOnSpheroids) {
+  std::mt19937_64 rng(17);
+  std::normal_distribution<double> g;
+  int touching = 0, on_floor = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const double alphaA = std::array<double, 4>{0.3, 0.6, 1.0, 2.0}[k % 4];
+    const double alphaB = std::array<double, 4>{1.5, 0.5, 0.6, 1.0}[(k / 4) % 4];
+    const Spheroid sA = Spheroid::from_equivalent_radius(kRv, alphaA);
+    const Spheroid sB = Spheroid::from_equivalent_radius(kRv, alphaB);
+    const Quat qA = quaternion_from_gaussians(g(rng), g(rng), g(rng), g(rng));
+    const Quat qB = quaternion_from_gaussians(g(rng), g(rng), g(rng), g(rng));
+    const Vec3 cA(0.0, 0.0, uniform(rng, 0.5, 1.5) * sA.bounding_radius());
+    const Vec3 cB = cA + uniform(rng, 0.5, 1.2) * (sA.bounding_radius() + sB.bounding_radius()) *
+                             random_unit(rng);
+    SpheroidShape::Oriented A, B;
+    SpheroidShape::place(A, SpheroidShape::body(sA), cA, qA, SpheroidShape::tracked_axis(qA));
+    SpheroidShape::place(B, SpheroidShape::body(sB), cB, qB, SpheroidShape::tracked_axis(qB));
+    EllipsoidShape::Oriented A3, B3;
+    EllipsoidShape::place(A3, EllipsoidShape::body({sA.a, sA.a, sA.b}), cA, qA,
+                          EllipsoidShape::tracked_axis(qA));
+    EllipsoidShape::place(B3, EllipsoidShape::body({sB.a, sB.a, sB.b}), cB, qB,
+                          EllipsoidShape::tracked_axis(qB));
+    const PWContact ref = SpheroidShape::contact(A, B, -1.0, PWSettings{});
+    const PWContact c = EllipsoidShape::contact(A3, B3, -1.0, PWSettings{});
+    ASSERT_EQ(c.touching, ref.touching) << k;
+    EXPECT_NEAR(c.F, ref.F, 1e-11 * ref.F);
+    if (ref.touching) {
+      ++touching;
+      EXPECT_NEAR(c.overlap, ref.overlap, 1e-9 * sA.inscribed_radius());
+      EXPECT_LT(angle_between(c.normal, ref.normal), 1e-9);
+    }
+    // The two-pair call is two scalar calls.
+    const ContactPair two = EllipsoidShape::contact_two(A3, B3, -1.0, B3, A3, -1.0, PWSettings{});
+    EXPECT_EQ(two.c[0].F, c.F);
+    EXPECT_EQ(two.c[1].F, EllipsoidShape::contact(B3, A3, -1.0, PWSettings{}).F);
+    const FloorContact fs = SpheroidShape::floor(A, 0.0);
+    const FloorContact fe = EllipsoidShape::floor(A3, 0.0);
+    ASSERT_EQ(fe.touching, fs.touching) << k;
+    EXPECT_NEAR(fe.overlap, fs.overlap, 1e-12 * sA.bounding_radius());
+    EXPECT_LT((fe.point - fs.point).norm(), 1e-12 * sA.bounding_radius());
+    on_floor += fs.touching ? 1 : 0;
+    // The half-height H = overlap + c_z is within half the floor reach.
+    EXPECT_LE(fs.overlap + cA.z(), 0.5 * SpheroidShape::floor_reach(sA) * (1.0 + 1e-12));
+  }
+  EXPECT_GT(touching, 200);
+  EXPECT_GT(on_floor, 200);
+}
+
+// The floor contact of a triaxial grain: its lowest point lies on the surface
+// ((p - c)^T M (p - c) = 1) with the outward normal M (p - c) along -z, the overlap is
+// z_floor - p_z, and the centre's floor reach bounds the half-height H for every orientation.
+TEST(EllipsoidShape, FloorContactIsTheLowestPointOfATriaxialGrain) {
+  std::mt19937_64 rng(18);
+  std::normal_distribution<double> g;
+  for (const auto& ratios : kRatios) {
+    const Ellipsoid e = Ellipsoid::from_equivalent_radius(kRv, ratios);
+    for (int k = 0; k < 500; ++k) {
+      const Quat q = quaternion_from_gaussians(g(rng), g(rng), g(rng), g(rng));
+      const Vec3 c(uniform(rng, -1, 1) * kRv, uniform(rng, -1, 1) * kRv,
+                   uniform(rng, 0.2, 1.2) * e.bounding_radius());
+      EllipsoidShape::Oriented o;
+      EllipsoidShape::place(o, EllipsoidShape::body(e), c, q, EllipsoidShape::tracked_axis(q));
+      const Mat3 R = q.toRotationMatrix();
+      EXPECT_LT((o.Q - e.shape_matrix(R)).norm(), 1e-15 * kRv * kRv);
+      const double z_floor = 1e-4 * uniform(rng, -1, 1);
+      const FloorContact f = EllipsoidShape::floor(o, z_floor);
+      const Vec3 d = f.point - c;
+      EXPECT_NEAR(d.dot(o.M * d), 1.0, 1e-12);
+      const Vec3 n = (o.M * d).normalized();
+      EXPECT_LT(angle_between(n, -Vec3::UnitZ()), 1e-9);
+      EXPECT_NEAR(f.overlap, z_floor - f.point.z(), 1e-15);
+      EXPECT_EQ(f.touching, f.point.z() < z_floor);
+      // No surface point is lower: the support distance along -z is the half-height.
+      EXPECT_NEAR(c.z() - f.point.z(), e.support_distance(R, -Vec3::UnitZ()), 1e-15);
+      EXPECT_LE(c.z() - f.point.z(), 0.5 * EllipsoidShape::floor_reach(e) * (1.0 + 1e-12));
+    }
   }
 }

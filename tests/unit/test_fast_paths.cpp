@@ -11,6 +11,7 @@
 #include "sedpack/contact/periodic.hpp"
 #include "sedpack/contact/perram_wertheim.hpp"
 #include "sedpack/contact/perram_wertheim_x2.hpp"
+#include "sedpack/contact/shape_policy.hpp"
 #include "sedpack/neighbor/pair_list.hpp"
 #include "support/random_draws.hpp"
 
@@ -216,6 +217,57 @@ TEST(FastPerramWertheim, TwoLaneSolveIsTheScalarSolveBitForBit) {
   EXPECT_GT(done, n / 2);   // the tiny-step warm starts (5/8 of the pairs) and more
   EXPECT_GT(done_touching, n / 10);
   EXPECT_GT(done_apart, n / 10);
+}
+
+// The engine's narrow phase goes through its Shape policy (contact/shape_policy.hpp): for
+// spheroids, contact_two must give each pair what contact (the scalar solver) gives it, bit for
+// bit, whether the two-lane solver finishes the lane or it falls back (cold starts, large
+// moves); and place(body(s), x, u) must be the OrientedSpheroid of s at x with axis u.
+TEST(FastPerramWertheim, SpheroidShapeContactTwoIsTwoScalarContactsBitForBit) {
+  std::mt19937_64 rng(65);
+  const PWSettings engine_settings = pair_loop_settings();
+  const double rv = 2e-3;
+  const int n = 20000;
+  int touching = 0;
+  for (int i = 0; i < n; ++i) {
+    SpheroidShape::Oriented A[2], B[2];
+    double guess[2];
+    for (int l = 0; l < 2; ++l) {
+      const Spheroid sA = Spheroid::from_equivalent_radius(rv, kAlphas[(2 * i + l) % kNAlphas]);
+      const Spheroid sB = Spheroid::from_equivalent_radius(rv, kAlphas[(i / 3 + l) % kNAlphas]);
+      const Vec3 uA = random_unit(rng), uB = random_unit(rng), e = random_unit(rng);
+      const Vec3 cA = 1e-2 * Vec3(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, 0, 1));
+      const double tc =
+          1.0 /
+          std::sqrt(
+              perram_wertheim(OrientedSpheroid(sA, cA, uA), OrientedSpheroid(sB, cA + e, uB)).F);
+      const Vec3 cB = cA + tc * uniform(rng, 0.9, 1.2) * e;
+      SpheroidShape::place(A[l], SpheroidShape::body(sA), cA, Quat::Identity(), uA);
+      SpheroidShape::place(B[l], SpheroidShape::body(sB), cB, Quat::Identity(), uB);
+      const OrientedSpheroid refA(sA, cA, uA);
+      ASSERT_TRUE(same_bits(A[l].c, refA.c) && same_bits(A[l].u, refA.u) &&
+                  same_bits(A[l].a2, refA.a2) && same_bits(A[l].k, refA.k) &&
+                  same_bits(A[l].ia2, refA.ia2) && same_bits(A[l].km, refA.km));
+      // A warm start a tiny move earlier (the two-lane solver finishes these) or a cold one.
+      const OrientedSpheroid Bp(sB, cB + 1e-9 * random_unit(rng), uB);
+      guess[l] = (i + l) % 4 == 3 ? -1.0 : perram_wertheim(A[l], Bp).lambda;
+    }
+    const ContactPair two =
+        SpheroidShape::contact_two(A[0], B[0], guess[0], A[1], B[1], guess[1], engine_settings);
+    for (int l = 0; l < 2; ++l) {
+      const PWContact ref = SpheroidShape::contact(A[l], B[l], guess[l], engine_settings);
+      const PWContact& got = two.c[l];
+      ASSERT_EQ(got.touching, ref.touching) << "pair " << i << " lane " << l;
+      EXPECT_TRUE(same_bits(got.F, ref.F) && same_bits(got.lambda, ref.lambda) &&
+                  same_bits(got.overlap, ref.overlap) && same_bits(got.normal, ref.normal) &&
+                  same_bits(got.point, ref.point))
+          << "pair " << i << " lane " << l;
+      touching += ref.touching ? 1 : 0;
+    }
+  }
+  // Both outcomes occur often (the centre distance spans the contact distance).
+  EXPECT_GT(touching, n / 5);
+  EXPECT_LT(touching, 2 * n - n / 5);
 }
 
 TEST(FastPairLoop, SeparationCertificateNeverAdmitsAContact) {

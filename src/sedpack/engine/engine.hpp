@@ -29,7 +29,7 @@
 #include "sedpack/contact/floor.hpp"
 #include "sedpack/contact/periodic.hpp"
 #include "sedpack/contact/perram_wertheim.hpp"
-#include "sedpack/contact/perram_wertheim_x2.hpp"
+#include "sedpack/contact/shape_policy.hpp"
 #include "sedpack/engine/archive.hpp"
 #include "sedpack/fluid/drag_closure.hpp"
 #include "sedpack/fluid/fluid_model.hpp"
@@ -124,7 +124,7 @@ struct SettleCriterion {
 enum class Phase : int { Neighbour = 0, Shapes, PairLoop, Gather, Integrate, Count };
 
 /// The default: no timers. Every timer call compiles to nothing (`if constexpr`), so the
-/// production engine (Engine<Law, Fluid>) carries no timing code at all.
+/// production engine (Engine<Law, Fluid> with the default Timers) carries no timing code at all.
 struct NoPhaseTimers {
   static constexpr bool enabled = false;
 };
@@ -139,8 +139,15 @@ struct PhaseTimers {
   double seconds[static_cast<int>(Phase::Count)] = {};
 };
 
-template <ContactLaw Law, FluidModelPolicy Fluid, class Timers = NoPhaseTimers>
+/// The stepper. Its policies, each chosen once per run: Law, the contact force law
+/// (forces/contact_law.hpp); Fluid, the fluid model (fluid/fluid_model.hpp); Timers, the
+/// optional per-phase timers; Shape, the grain shape's narrow phase and floor contact
+/// (contact/shape_policy.hpp).
+template <ContactLaw Law, FluidModelPolicy Fluid, class Timers = NoPhaseTimers,
+          ShapePolicy Shape = SpheroidShape>
 class Engine {
+  using Oriented = typename Shape::Oriented;
+
  public:
   Engine(Grains grains, const EngineSettings& s, const Law& law, Fluid fluid)
       : g_(std::move(grains)),
@@ -157,7 +164,7 @@ class Engine {
     volume_.resize(n);
     for (std::size_t k = 0; k < n; ++k) {
       const Spheroid& sh = g_.shape[k];
-      shape_os_[k] = OrientedSpheroid(sh, Vec3::Zero(), Vec3::UnitZ());
+      shape_os_[k] = Shape::body(sh);
       volume_[k] = sh.volume();
       inv_mass_[k] = g_.fixed[k] ? 0.0 : 1.0 / g_.mass[k];
       drag_[k] = DragShape::make(sh);
@@ -191,7 +198,7 @@ class Engine {
     floor_spring_.assign(n, Vec3::Zero());
     floor_law_.resize(n);
     floor_reach_.resize(n);
-    for (std::size_t k = 0; k < n; ++k) floor_reach_[k] = 2.0 * g_.shape[k].bounding_radius();
+    for (std::size_t k = 0; k < n; ++k) floor_reach_[k] = Shape::floor_reach(g_.shape[k]);
     for (std::size_t k = 0; k < n; ++k) floor_law_[k] = law_.pair_constants(g_.mass[k]);
     floor_active_.assign(n, 0);
     motion_.assign(n, 0.0);
@@ -302,7 +309,7 @@ class Engine {
     pair_torque_a_.resize(pairs_.size());
     pair_torque_b_.resize(pairs_.size());
     for (std::size_t k = 0; k < g_.size(); ++k) {
-      set_shape(static_cast<std::int64_t>(k), long_axis(g_.q[k]));
+      set_shape(static_cast<std::int64_t>(k), Shape::tracked_axis(g_.q[k]));
     }
   }
 
@@ -339,7 +346,7 @@ class Engine {
         // Its motion since the build, as the drift would find it: the next long step's choice
         // and the certificates need it, and it may have made the list stale.
         if (have_ref) {
-          const GrainMotion gm = motion_of(k, long_axis(g_.q[k]), s_.skin);
+          const GrainMotion gm = motion_of(k, Shape::tracked_axis(g_.q[k]), s_.skin);
           motion_[k] = gm.body;
           if (gm.stale) stale = 1;
         }
@@ -499,7 +506,7 @@ class Engine {
     }
     L = end;
     g_.w[k] = rotate(q, L.cwiseQuotient(I));
-    set_shape(k, long_axis(q));
+    set_shape(k, Shape::tracked_axis(q));
     // Its forces at the new state, as the gather would find them (it touches nothing): the
     // next step's first kick and the next long step start from them.
     Vec3 F = g_.mass[k] * s_.gravity;
@@ -560,14 +567,14 @@ class Engine {
     for (std::size_t p = 0; p < pairs_.size(); ++p) {
       if (!pair_active_[p]) continue;
       const auto a = pairs_.i[p], b = pairs_.j[p];
-      OrientedSpheroid B = os_[b];
+      Oriented B = os_[b];
       B.c = os_[a].c + s_.box.minimum_image(os_[b].c - os_[a].c);
-      const PWContact pw = perram_wertheim(os_[a], B, pairs_.lambda[p]);
+      const PWContact pw = Shape::contact(os_[a], B, pairs_.lambda[p], PWSettings{});
       out.push_back({a, b, s_.box.wrap(pw.point), pw.normal, pw.overlap, pair_fn_[p], pair_ft_[p]});
     }
     for (std::size_t k = 0; k < g_.size(); ++k) {
       if (!floor_active_[k]) continue;
-      const FloorContact fc = floor_contact(os_[k], s_.floor_z);
+      const FloorContact fc = Shape::floor(os_[k], s_.floor_z);
       out.push_back({static_cast<std::int64_t>(k), -1, fc.point, -Vec3::UnitZ(), fc.overlap,
                      floor_fn_[k], floor_ft_[k]});
     }
@@ -649,13 +656,10 @@ class Engine {
     }
   }
 
-  /// os_[k] for the current state of grain k, its long axis u given. Shape scalars cached at
-  /// construction (the same expressions, so the same bits).
+  /// os_[k] for the current state of grain k, its tracked axis u (Shape::tracked_axis) given.
+  /// Shape scalars cached at construction (the same expressions, so the same bits).
   void set_shape(std::int64_t k, const Vec3& u) {
-    OrientedSpheroid& o = os_[k];
-    o = shape_os_[k];
-    o.c = g_.x[k];
-    o.u = u;
+    Shape::place(os_[k], shape_os_[k], g_.x[k], g_.q[k], u);
   }
 
   /// Forces of the current state, nothing moved (a fresh or loaded state, after a rebuild).
@@ -719,7 +723,7 @@ class Engine {
       if (!kDrift || (bad | (moved & 1)) == 0) {
         if constexpr (!kShapesSet) {
 #pragma omp for schedule(static)
-          for (std::int64_t k = 0; k < n; ++k) set_shape(k, long_axis(g_.q[k]));
+          for (std::int64_t k = 0; k < n; ++k) set_shape(k, Shape::tracked_axis(g_.q[k]));
           lap_in_region(Phase::Shapes, t0);
         }
         const std::int64_t nblocks = (np + kPairBlock - 1) / kPairBlock;
@@ -838,10 +842,10 @@ class Engine {
   /// Narrow phase: PW over the candidates, warm-started from the pair history; the pairs in
   /// contact go to `touch`. Returns their number. Pairs proven apart stop early (kPairLoopPW):
   /// the 40 % of PW solves in a settled bed that end not touching cost one iteration instead of
-  /// two or three. Two candidates at a time go through the two-lane solver
-  /// (perram_wertheim_x2.hpp: the scalar solver's result bit for bit, for the one-iteration warm
-  /// starts that are almost all of a settled bed's solves); a lane it does not finish, and an odd
-  /// last candidate, take the scalar solver.
+  /// two or three. Two candidates at a time go to Shape::contact_two (for spheroids the two-lane
+  /// solver, perram_wertheim_x2.hpp: the scalar solver's result bit for bit, for the
+  /// one-iteration warm starts that are almost all of a settled bed's solves; a lane it does not
+  /// finish takes the scalar solver), an odd last candidate to Shape::contact.
   SEDPACK_ALWAYS_INLINE int narrow_phase(const std::int32_t* cand, const Vec3* cand_d, int nc,
                                          Touch* touch) {
     int nt = 0;
@@ -857,26 +861,20 @@ class Engine {
       const std::int32_t pair0 = cand[mc], pair1 = cand[mc + 1];
       const std::int32_t a0 = pairs_.i[pair0], b0 = pairs_.j[pair0];
       const std::int32_t a1 = pairs_.i[pair1], b1 = pairs_.j[pair1];
-      OrientedSpheroid B0 = os_[b0], B1 = os_[b1];
+      Oriented B0 = os_[b0], B1 = os_[b1];
       B0.c = g_.x[a0] + cand_d[mc];
       B1.c = g_.x[a1] + cand_d[mc + 1];
-      const PWPair two =
-          perram_wertheim_x2(os_[a0], B0, pairs_.lambda[pair0], os_[a1], B1, pairs_.lambda[pair1]);
-      record(
-          pair0, a0, b0,
-          two.done[0] ? two.c[0] : perram_wertheim(os_[a0], B0, pairs_.lambda[pair0], kPairLoopPW),
-          B0.c);
-      record(
-          pair1, a1, b1,
-          two.done[1] ? two.c[1] : perram_wertheim(os_[a1], B1, pairs_.lambda[pair1], kPairLoopPW),
-          B1.c);
+      const ContactPair two = Shape::contact_two(os_[a0], B0, pairs_.lambda[pair0], os_[a1], B1,
+                                                 pairs_.lambda[pair1], kPairLoopPW);
+      record(pair0, a0, b0, two.c[0], B0.c);
+      record(pair1, a1, b1, two.c[1], B1.c);
     }
     if (mc < nc) {
       const std::int32_t p = cand[mc];
       const std::int32_t a = pairs_.i[p], b = pairs_.j[p];
-      OrientedSpheroid B = os_[b];
+      Oriented B = os_[b];
       B.c = g_.x[a] + cand_d[mc];
-      record(p, a, b, perram_wertheim(os_[a], B, pairs_.lambda[p], kPairLoopPW), B.c);
+      record(p, a, b, Shape::contact(os_[a], B, pairs_.lambda[p], kPairLoopPW), B.c);
     }
     return nt;
   }
@@ -960,7 +958,7 @@ class Engine {
   /// the floor cannot touch it: no need to solve for its lowest point.
   SEDPACK_ALWAYS_INLINE void add_floor_force(std::int64_t k, double dt, Vec3& F, Vec3& T) {
     FloorContact fc;  // not touching
-    if (g_.x[k].z() - s_.floor_z < floor_reach_[k]) fc = floor_contact(os_[k], s_.floor_z);
+    if (g_.x[k].z() - s_.floor_z < floor_reach_[k]) fc = Shape::floor(os_[k], s_.floor_z);
     if (fc.touching) {
       const Vec3 r = fc.point - g_.x[k];
       const Vec3 vrel = -(g_.v[k] + g_.w[k].cross(r));  // floor relative to grain
@@ -1203,7 +1201,7 @@ class Engine {
       // Faster than the long step's speed bound: the long step ends after this step.
       if (macro_left_ > 0 && surface_speed(k) > macro_ub_) moved |= 2;
     }
-    const Vec3 u = long_axis(g_.q[k]);
+    const Vec3 u = Shape::tracked_axis(g_.q[k]);
     set_shape(k, u);
     if (have_ref) {
       const GrainMotion gm = motion_of(k, u, s_.skin);
@@ -1223,7 +1221,8 @@ class Engine {
     motion_.assign(n, 0.0);
     if (pairs_.x_ref.size() != n || pairs_.u_ref.size() != n) return;
     for (std::size_t k = 0; k < n; ++k) {
-      motion_[k] = motion_of(static_cast<std::int64_t>(k), long_axis(g_.q[k]), s_.skin).body;
+      motion_[k] =
+          motion_of(static_cast<std::int64_t>(k), Shape::tracked_axis(g_.q[k]), s_.skin).body;
     }
   }
 
@@ -1361,7 +1360,7 @@ class Engine {
   static constexpr PWSettings kPairLoopPW{.exit_when_separated = true};
   static_assert(kPairLoopPW.exit_when_separated &&
                     kPairLoopPW.step_tolerance == PWSettings{}.step_tolerance,
-                "perram_wertheim_x2 implements these settings only");
+                "perram_wertheim_x2 (SpheroidShape::contact_two) implements these settings only");
   bool parallel_ = true;
   bool sleeping_ = false;   ///< s_.sleep.enabled
   bool multirate_ = false;  ///< s_.multirate.enabled
@@ -1395,14 +1394,14 @@ class Engine {
   PairShapes pair_shapes_;    ///< bounding radius and capsule per grain (list, pair loop, motion)
   std::vector<std::uint8_t> symmetric_top_;    ///< I_1 == I_2: the exact symmetric-top drift
   std::vector<double> inv_iperp_, spin_coef_;  ///< 1 / I_perp and 1/I_3 - 1/I_perp
-  std::vector<OrientedSpheroid> shape_os_;     ///< shape scalars of os_ (centre and axis unset)
+  std::vector<Oriented> shape_os_;             ///< shape scalars of os_ (centre and axis unset)
   std::vector<double> volume_;
   double kick_h_ = -1.0;                   ///< h of the cached kick factors
   std::vector<Vec3> kick_rate_, kick_hf_;  ///< gamma / I_c and h (1 - e^-x)/x, per grain
   std::vector<double> kick_vf_;  ///< the translational kick factor (kick_grain), per grain
   double kick_vf_h_ = -1.0;      ///< the h kick_vf_ holds, -1 when it is stale
   // per-step work arrays (sized once; no allocation per step)
-  std::vector<OrientedSpheroid> os_;
+  std::vector<Oriented> os_;  ///< every grain's shape as the narrow phase reads it
   std::vector<Vec3> f_ext_, t_ext_, u_fluid_;
   std::vector<double> beta_;
   std::vector<double> motion_;  ///< GrainMotion::body of each grain since the last build [m]
