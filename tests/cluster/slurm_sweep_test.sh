@@ -323,10 +323,14 @@ same_results "$T/local_long" "$T/b"
 # ---------------------------------------------------------------------------------------------
 say "C: submit, then scancel task 0 while it runs a case"
 N=3 CPUS=1 TIME=10 submit "$T/tiny.toml" "$T/c"
+# The case found running is stopped (SIGSTOP) until the cancel's SIGTERM is pending, so that it
+# cannot finish between being found and being cancelled (a tiny case takes seconds, and on a
+# loaded machine scancel can take longer than the rest of it). Slurm resumes it with SIGCONT
+# before its SIGTERM; the kill -CONT below does the same for a Slurm that does not.
 victim="" t0=$SECONDS
 while [ -z "$victim" ]; do
   for p in $(task_pids "$array_id" 0); do
-    grep -qz '^run$' "/proc/$p/cmdline" 2>/dev/null && victim=$p && break
+    grep -qz '^run$' "/proc/$p/cmdline" 2>/dev/null && kill -STOP "$p" 2>/dev/null && victim=$p && break
   done
   [ $((SECONDS - t0)) -lt 120 ] || fail "C: task 0 never started a case"
   [ -n "$victim" ] || sleep 0.1
@@ -334,6 +338,8 @@ done
 case_dir=$(tr '\0' '\n' <"/proc/$victim/cmdline" | sed -n '/^--out$\|^--resume$/{n;p}' | head -n 1)
 pids=$(task_pids "$array_id" 0)
 scancel "${array_id}_0" || fail "C: scancel failed"
+sleep 3
+kill -CONT "$victim" 2>/dev/null || true
 t0=$SECONDS
 while [ -n "$(squeue -h -j "${array_id}_0" -o %i 2>/dev/null)" ]; do
   [ $((SECONDS - t0)) -lt 60 ] || fail "C: task 0 still in the queue 60 s after scancel"
