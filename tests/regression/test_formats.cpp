@@ -238,7 +238,15 @@ TEST_F(Formats, EveryCsvColumnTheRunWritesIsDocumentedAndNoOther) {
     SCOPED_TRACE(file);
     const Names written = csv_header(run_a() / file);
     ASSERT_FALSE(written.empty()) << file << " has no header";
-    expect_same(doc_.names(file), written, file, /*ordered=*/true);
+    Names documented = doc_.names(file);
+    if (std::string(file) == "particles.csv") {
+      // c, the body-y semi-axis, is written only for a state with triaxial grains: documented,
+      // and not in this spheroid run's file (test_io.cpp reads and writes it).
+      const auto it = std::find(documented.begin(), documented.end(), "c");
+      ASSERT_NE(it, documented.end()) << "particles.csv's optional column c is not documented";
+      documented.erase(it);
+    }
+    expect_same(documented, written, file, /*ordered=*/true);
   }
 }
 

@@ -2,7 +2,7 @@
 // geometry/ellipsoid.hpp against numerical integration, Monte Carlo and published values, and the
 // 3x3 Perram-Wertheim solver against the spheroid solver (for spheroids), exact sphere overlaps
 // and the brute-force penetration depth (for triaxial pairs); the EllipsoidShape policy
-// (contact/shape_policy.hpp) against SpheroidShape on spheroids and its floor contact against the
+// (engine/shape_policy.hpp) against SpheroidShape on spheroids and its floor contact against the
 // tangency conditions.
 #include <gtest/gtest.h>
 
@@ -13,7 +13,7 @@
 
 #include "sedpack/contact/perram_wertheim.hpp"
 #include "sedpack/contact/perram_wertheim_3x3.hpp"
-#include "sedpack/contact/shape_policy.hpp"
+#include "sedpack/engine/shape_policy.hpp"
 #include "sedpack/geometry/ellipsoid.hpp"
 #include "sedpack/geometry/spheroid.hpp"
 #include "support/penetration_depth.hpp"

@@ -11,7 +11,7 @@
 #include "sedpack/contact/periodic.hpp"
 #include "sedpack/contact/perram_wertheim.hpp"
 #include "sedpack/contact/perram_wertheim_x2.hpp"
-#include "sedpack/contact/shape_policy.hpp"
+#include "sedpack/engine/shape_policy.hpp"
 #include "sedpack/neighbor/pair_list.hpp"
 #include "support/random_draws.hpp"
 
@@ -219,7 +219,7 @@ TEST(FastPerramWertheim, TwoLaneSolveIsTheScalarSolveBitForBit) {
   EXPECT_GT(done_apart, n / 10);
 }
 
-// The engine's narrow phase goes through its Shape policy (contact/shape_policy.hpp): for
+// The engine's narrow phase goes through its Shape policy (engine/shape_policy.hpp): for
 // spheroids, contact_two must give each pair what contact (the scalar solver) gives it, bit for
 // bit, whether the two-lane solver finishes the lane or it falls back (cold starts, large
 // moves); and place(body(s), x, u) must be the OrientedSpheroid of s at x with axis u.

@@ -128,6 +128,44 @@ TEST_F(IoTest, ParticlesCsvRoundTripIsBitwise) {
   EXPECT_TRUE(std::signbit(r.x[0].z()));  // -0 survives
 }
 
+// A state with triaxial grains (Grains::c) gets the column c after b, and reads back bitwise
+// with its mass and inertia those of the ellipsoid; a row's bad c is named.
+TEST_F(IoTest, ParticlesCsvWithTriaxialGrainsHasColumnCAndRoundTrips) {
+  Grains g = random_grains(20, 43);
+  g.add(999999, Ellipsoid::from_equivalent_radius(2e-3, {1.0, 0.7, 0.5}), 2700.0,
+        Vec3(0.01, 0.02, 0.03), Quat(Eigen::AngleAxisd(0.4, Vec3::UnitX())), false);
+  ASSERT_TRUE(g.has_triaxial());
+  const fs::path p = dir_ / "particles.csv";
+  write_particles_csv(g, p);
+  const std::string header = lines_of(slurp(p)).at(0);
+  EXPECT_NE(header.find(",a,b,c,fixed"), std::string::npos) << header;
+  const Grains r = read_particles_csv(p, 2700.0);
+  ASSERT_EQ(r.size(), g.size());
+  ASSERT_EQ(r.c.size(), g.size());
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    SCOPED_TRACE(i);
+    EXPECT_EQ(bits(r.c[i]), bits(g.c[i]));
+    EXPECT_EQ(bits(r.shape[i].a), bits(g.shape[i].a));
+    EXPECT_EQ(bits(r.shape[i].b), bits(g.shape[i].b));
+    EXPECT_EQ(bits(r.mass[i]), bits(g.mass[i]));
+    EXPECT_EQ(r.inertia[i], g.inertia[i]);
+  }
+  EXPECT_EQ(r.c[0], r.shape[0].a);  // the spheroids: c = a
+  // A spheroid state has no column c.
+  write_particles_csv(random_grains(3, 44), p);
+  EXPECT_EQ(lines_of(slurp(p)).at(0) + "\n", kHeader);
+  // A bad c is named by file, line and column.
+  std::string text = std::string(kHeader);
+  text.replace(text.find(",fixed"), 6, ",c,fixed");
+  text += "7,0,0,0.01,1,0,0,0,0,0,0,0,0,0,0.002,0.001,-0.5,0\n";
+  try {
+    (void)parse_particles_csv(text, "bad.csv", 2700.0);
+    FAIL() << "a negative c was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.csv:2: column 'c'"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(IoTest, ParticlesCsvColumnsFoundByNameInAnyOrderExtraIgnored) {
   const fs::path p = dir_ / "hand.csv";
   spit(p,

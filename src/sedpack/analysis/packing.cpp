@@ -69,6 +69,7 @@ double base_layer_top(const Grains& g, double floor_z) {
 
 AnalysisResult analyze_packing(const Grains& g, const ContactList& contacts, const PeriodicXY& box,
                                const AnalysisParams& p) {
+  require_spheroids(g, "the packing analysis");
   if (!(box.lx > 0.0) || !(box.ly > 0.0)) {
     throw std::invalid_argument(
         fmt::format("analysis: box sides must be > 0 (got lx = {}, ly = {})", box.lx, box.ly));
@@ -338,6 +339,7 @@ AnalysisResult analyze_packing(const Grains& g, const ContactList& contacts, con
 
 ContactList find_contacts(const Grains& g, const PeriodicXY& box, double normal_stiffness,
                           double floor_z) {
+  require_spheroids(g, "the contact finder");
   if (!(box.lx > 0.0) || !(box.ly > 0.0)) {
     throw std::invalid_argument(
         fmt::format("find_contacts: box sides must be > 0 (got lx = {}, ly = {})", box.lx, box.ly));

@@ -16,6 +16,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 StructureResult analyze_structure(const Grains& g, const ContactList& contacts,
                                   const PeriodicXY& box, const AnalysisResult& packing,
                                   int rattler_contacts) {
+  require_spheroids(g, "the structure analysis");
   StructureResult s;
   const std::size_t n = g.size();
   const double lo = packing.slab[0], hi = packing.slab[1];

@@ -10,8 +10,16 @@ TimeStepInfo auto_time_step(const Grains& g, const ContactParams& c, int steps_p
   double inv_sum_max = 0.0;
   for (std::size_t k = 0; k < g.size(); ++k) {
     if (g.fixed[k]) continue;
-    const double lever = g.shape[k].normal_lever();
-    const double inv = 1.0 / g.mass[k] + lever * lever / g.inertia[k].x();
+    double lever = g.shape[k].normal_lever();
+    double inertia = g.inertia[k].x();
+    if (!g.c.empty() && g.c[k] != g.shape[k].a) {
+      // A triaxial grain: the largest normal lever is that of its most eccentric principal
+      // section, max - min of the semi-axes, about the smallest moment.
+      const Ellipsoid e = g.ellipsoid(k);
+      lever = e.bounding_radius() - e.inscribed_radius();
+      inertia = g.inertia[k].minCoeff();
+    }
+    const double inv = 1.0 / g.mass[k] + lever * lever / inertia;
     inv_sum_max = std::max(inv_sum_max, inv);
   }
   TimeStepInfo out;

@@ -29,8 +29,8 @@
 #include "sedpack/contact/floor.hpp"
 #include "sedpack/contact/periodic.hpp"
 #include "sedpack/contact/perram_wertheim.hpp"
-#include "sedpack/contact/shape_policy.hpp"
 #include "sedpack/engine/archive.hpp"
+#include "sedpack/engine/shape_policy.hpp"
 #include "sedpack/fluid/drag_closure.hpp"
 #include "sedpack/fluid/fluid_model.hpp"
 #include "sedpack/forces/contact_law.hpp"
@@ -142,7 +142,7 @@ struct PhaseTimers {
 /// The stepper. Its policies, each chosen once per run: Law, the contact force law
 /// (forces/contact_law.hpp); Fluid, the fluid model (fluid/fluid_model.hpp); Timers, the
 /// optional per-phase timers; Shape, the grain shape's narrow phase and floor contact
-/// (contact/shape_policy.hpp).
+/// (engine/shape_policy.hpp).
 template <ContactLaw Law, FluidModelPolicy Fluid, class Timers = NoPhaseTimers,
           ShapePolicy Shape = SpheroidShape>
 class Engine {
@@ -155,6 +155,13 @@ class Engine {
         law_(law),
         fluid_(std::move(fluid)),
         drag_closure_{s.fluid_density, s.viscosity, s.drag_area} {
+    if constexpr (std::same_as<typename Shape::Geometry, Spheroid>) {
+      require_spheroids(g_, "an engine of spheroids (SpheroidShape)");
+    } else {
+      static_assert(kFusedStep,
+                    "grains other than spheroids: the quiescent fluid only (the "
+                    "Stokes model's solid volumes are the spheroids')");
+    }
     const std::size_t n = g_.size();
     inv_mass_.resize(n);
     drag_.resize(n);
@@ -163,7 +170,7 @@ class Engine {
     shape_os_.resize(n);
     volume_.resize(n);
     for (std::size_t k = 0; k < n; ++k) {
-      const Spheroid& sh = g_.shape[k];
+      const auto& sh = Shape::geometry(g_, k);
       shape_os_[k] = Shape::body(sh);
       volume_[k] = sh.volume();
       inv_mass_[k] = g_.fixed[k] ? 0.0 : 1.0 / g_.mass[k];
@@ -198,7 +205,8 @@ class Engine {
     floor_spring_.assign(n, Vec3::Zero());
     floor_law_.resize(n);
     floor_reach_.resize(n);
-    for (std::size_t k = 0; k < n; ++k) floor_reach_[k] = Shape::floor_reach(g_.shape[k]);
+    for (std::size_t k = 0; k < n; ++k)
+      floor_reach_[k] = Shape::floor_reach(Shape::geometry(g_, k));
     for (std::size_t k = 0; k < n; ++k) floor_law_[k] = law_.pair_constants(g_.mass[k]);
     floor_active_.assign(n, 0);
     motion_.assign(n, 0.0);
@@ -209,7 +217,7 @@ class Engine {
     }
     free_.assign(n, 0);
     rv_.resize(n);
-    for (std::size_t k = 0; k < n; ++k) rv_[k] = g_.shape[k].equivalent_radius();
+    for (std::size_t k = 0; k < n; ++k) rv_[k] = Shape::geometry(g_, k).equivalent_radius();
     asleep_.assign(n, 0);
     rest_steps_.assign(n, 0);
     refresh_still();
@@ -250,6 +258,7 @@ class Engine {
   /// bit for bit.
   template <class Ar>
   void archive(Ar& ar) {
+    require_spheroids(g_, "a checkpoint");  // Grains::c is not in the archive format
     archive_grains(ar, g_);
     ar(time_);
     ar(steps_);
@@ -451,7 +460,8 @@ class Engine {
     const FluidSample fs = fluid_.sample(static_cast<std::size_t>(k), g_.x[k]);
     F -= volume_[k] * fs.grad_p;  // pressure gradient: buoyancy in a fluid at rest
     const Vec3 rel = fs.u - g_.v[k];
-    beta_[k] = drag_closure_.beta(rel, g_.shape[k], os_[k].u, drag_[k], fs.eps);
+    beta_[k] =
+        Shape::drag_beta(drag_closure_, rel, Shape::geometry(g_, k), os_[k], drag_[k], fs.eps);
     u_fluid_[k] = fs.u;
     T += gamma_[k] * fs.half_curl;
     fluid_.deposit(static_cast<std::size_t>(k), beta_[k] * rel, beta_[k]);
@@ -554,7 +564,7 @@ class Engine {
   }
 
   [[nodiscard]] bool is_settled(std::size_t k, const SettleCriterion& c) const {
-    const double rv = g_.shape[k].equivalent_radius();
+    const double rv = rv_[k];
     const double wref = weight_ref_[k];
     return g_.force[k].norm() < c.force_ratio * wref &&
            g_.torque[k].norm() < c.torque_ratio * wref * rv && g_.v[k].norm() < c.speed &&
@@ -1313,6 +1323,7 @@ class Engine {
   /// (separation_gap_bound), referred to the last build's configuration by subtracting the two
   /// grains' motions since then (triangle inequality).
   [[nodiscard]] double certified_gap(const PWContact& pw, std::int32_t a, std::int32_t b) const {
+    if constexpr (!Shape::kSeparationCertificates) return -1.0;
     if (pw.touching || !(pw.F > 1.0)) return -1.0;
     return separation_gap_bound(pw.F, pair_shapes_.inner_radius[a], pair_shapes_.inner_radius[b]) -
            (motion_[a] + motion_[b]);

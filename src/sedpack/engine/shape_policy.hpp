@@ -13,15 +13,21 @@
 // - `contact_two(...)`: two pairs at once, each result that of `contact` bit for bit (a shape
 //   without a vector path calls `contact` twice);
 // - `floor(o, z)`: the contact with the floor plane (docs/PHYSICS.md section 4);
-// - `floor_reach(s)`: a height above the floor beyond which the grain's centre cannot touch it.
+// - `floor_reach(s)`: a height above the floor beyond which the grain's centre cannot touch it;
+// - `geometry(g, k)`: grain k's shape as its geometry type (volume, equivalent radius, bounds,
+//   drag shape);
+// - `drag_beta(closure, rel, s, o, ds, eps)`: the drag coefficient of the grain at relative
+//   velocity rel (fluid/drag_closure.hpp), from its projected area normal to rel;
+// - `kSeparationCertificates`: whether the pair loop may skip a pair by its separation
+//   certificate, which bounds a grain's motion by its centre and tracked axis (PairShapes).
 //
-// The bounding sphere, capsule and inscribed radius of a grain (PairShapes), its volume, inertia
-// and drag shape come from its geometry type (geometry/spheroid.hpp, geometry/ellipsoid.hpp).
+// The bounding sphere, capsule and inscribed radius of a grain (PairShapes), and its inertia
+// (Grains::inertia) are set from the grain state.
 //
-// Two policies: SpheroidShape (the engine's; the prolate fast path) and EllipsoidShape
-// (triaxial grains, the 3x3 solver). The engine's grain state holds spheroids (Grains::shape),
-// so EllipsoidShape is not yet an engine argument; its tests check it against SpheroidShape on
-// spheroids and against brute force on triaxial grains.
+// Two policies: SpheroidShape (every run's; the prolate fast path) and EllipsoidShape (triaxial
+// grains, Grains::c; the 3x3 solver, no separation certificates). The layers outside the engine
+// take spheroids only (require_spheroids), so EllipsoidShape steps states that code builds
+// (tests/physics/test_triaxial.cpp); no config key selects it.
 #pragma once
 
 #include <concepts>
@@ -32,9 +38,11 @@
 #include "sedpack/contact/perram_wertheim.hpp"
 #include "sedpack/contact/perram_wertheim_3x3.hpp"
 #include "sedpack/contact/perram_wertheim_x2.hpp"
+#include "sedpack/fluid/drag_closure.hpp"
 #include "sedpack/geometry/ellipsoid.hpp"
 #include "sedpack/geometry/forced_inline.hpp"
 #include "sedpack/geometry/spheroid.hpp"
+#include "sedpack/state/grains.hpp"
 
 namespace sedpack {
 
@@ -46,7 +54,8 @@ struct ContactPair {
 template <class S>
 concept ShapePolicy = requires(const typename S::Geometry& s, const typename S::Oriented& A,
                                typename S::Oriented& o, const Vec3& x, const Vec3& axis,
-                               const Quat& q, double lambda, const PWSettings& pw) {
+                               const Quat& q, double lambda, const PWSettings& pw, const Grains& g,
+                               std::size_t k, const DragClosure& closure, const DragShape& ds) {
   typename S::Geometry;
   typename S::Oriented;
   { S::kName } -> std::convertible_to<std::string_view>;
@@ -57,6 +66,9 @@ concept ShapePolicy = requires(const typename S::Geometry& s, const typename S::
   { S::contact_two(A, A, lambda, A, A, lambda, pw) } -> std::same_as<ContactPair>;
   { S::floor(A, lambda) } -> std::same_as<FloorContact>;
   { S::floor_reach(s) } -> std::convertible_to<double>;
+  { S::geometry(g, k) } -> std::convertible_to<const typename S::Geometry&>;
+  { S::drag_beta(closure, x, s, A, ds, lambda) } -> std::same_as<double>;
+  { S::kSeparationCertificates } -> std::convertible_to<bool>;
 };
 
 /// Spheroids (prolate a < b, oblate a > b, spheres): Q = a^2 I + (b^2 - a^2) u u^T, the
@@ -66,7 +78,11 @@ struct SpheroidShape {
   using Geometry = Spheroid;
   using Oriented = OrientedSpheroid;
   static constexpr std::string_view kName = "spheroid";
+  static constexpr bool kSeparationCertificates = true;
 
+  [[nodiscard]] static const Spheroid& geometry(const Grains& g, std::size_t k) {
+    return g.shape[k];
+  }
   /// The shape scalars of s, centred at the origin with its axis along z.
   [[nodiscard]] static Oriented body(const Spheroid& s) {
     return OrientedSpheroid(s, Vec3::Zero(), Vec3::UnitZ());
@@ -101,6 +117,11 @@ struct SpheroidShape {
   /// A centre 2 max(a, b) or more above the floor cannot touch it (its lowest point is at most
   /// max(a, b) below the centre).
   [[nodiscard]] static double floor_reach(const Spheroid& s) { return 2.0 * s.bounding_radius(); }
+  SEDPACK_ALWAYS_INLINE static double drag_beta(const DragClosure& closure, const Vec3& rel,
+                                                const Spheroid& s, const Oriented& o,
+                                                const DragShape& ds, double eps) {
+    return closure.beta(rel, s, o.u, ds, eps);
+  }
 };
 
 static_assert(ShapePolicy<SpheroidShape>);
@@ -113,7 +134,11 @@ struct EllipsoidShape {
   using Geometry = Ellipsoid;
   using Oriented = OrientedEllipsoid;
   static constexpr std::string_view kName = "ellipsoid";
+  /// Off: a triaxial grain's twist about its tracked axis moves its surface, which the motion
+  /// bound of the certificates (centre and tracked axis only) does not see.
+  static constexpr bool kSeparationCertificates = false;
 
+  [[nodiscard]] static Ellipsoid geometry(const Grains& g, std::size_t k) { return g.ellipsoid(k); }
   /// Q and M of e in its body frame (R = I), centred at the origin.
   [[nodiscard]] static Oriented body(const Ellipsoid& e) {
     return OrientedEllipsoid(e, Vec3::Zero(), Mat3::Identity());
@@ -151,6 +176,15 @@ struct EllipsoidShape {
   }
   /// A centre 2 max(ax, ay, az) or more above the floor cannot touch it.
   [[nodiscard]] static double floor_reach(const Ellipsoid& e) { return 2.0 * e.bounding_radius(); }
+  /// The projected area normal to the unit d is pi ax ay az sqrt(d^T M d).
+  SEDPACK_ALWAYS_INLINE static double drag_beta(const DragClosure& closure, const Vec3& rel,
+                                                const Ellipsoid& e, const Oriented& o,
+                                                const DragShape& ds, double eps) {
+    const double speed = rel.norm();
+    const Vec3 dir = speed > 0.0 ? Vec3(rel / speed) : Vec3(Vec3::UnitZ());
+    const double aperp = kPi * e.ax * e.ay * e.az * std::sqrt(dir.dot(o.M * dir));
+    return closure.beta_at(speed, aperp, ds, eps);
+  }
 };
 
 static_assert(ShapePolicy<EllipsoidShape>);

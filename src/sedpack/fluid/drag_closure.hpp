@@ -26,7 +26,12 @@ struct DragClosure {
                                                   double eps) const {
     const double speed = rel.norm();
     const Vec3 dir = speed > 0.0 ? Vec3(rel / speed) : Vec3(Vec3::UnitZ());
-    const double aperp = shape.projected_area(axis, dir);
+    return beta_at(speed, shape.projected_area(axis, dir), ds, eps);
+  }
+  /// beta at relative speed `speed` for a grain whose projected area normal to the relative
+  /// velocity is aperp (any shape; `beta` is this for a spheroid).
+  [[nodiscard]] SEDPACK_ALWAYS_INLINE double beta_at(double speed, double aperp,
+                                                     const DragShape& ds, double eps) const {
     const double ref = area == DragArea::Projected ? aperp : ds.ref_area;
     return eps < 1.0 ? di_felice_beta(fluid_density, viscosity, speed, aperp, ref, ds, eps)
                      : drag_beta(fluid_density, viscosity, speed, aperp, ref, ds);

@@ -23,7 +23,9 @@ struct DragShape {
   double newton_term = 0.0;   ///< 0.42 * 10^(0.4 (-log10 phi)^0.2)
   double ref_area = 0.0;      ///< pi dv^2 / 4
 
-  static DragShape make(const Spheroid& s) {
+  /// From any shape with an equivalent radius and a sphericity (Spheroid, Ellipsoid).
+  template <class Shape>
+  static DragShape make(const Shape& s) {
     DragShape d;
     d.dv = 2.0 * s.equivalent_radius();
     const double phi = s.sphericity();

@@ -49,6 +49,7 @@ bool is_lammps_data_path(const fs::path& path) {
 }
 
 void write_lammps_data(const Grains& g, const PeriodicXY& box, const fs::path& path) {
+  require_spheroids(g, "the LAMMPS data writer");
   double zlo = 0.0, zhi = 0.0, bmax = 0.0;
   for (std::size_t k = 0; k < g.size(); ++k) {
     zlo = std::min(zlo, g.x[k].z() - g.shape[k].b);

@@ -54,11 +54,16 @@ void check_density(double density, const char* function) {
 }  // namespace
 
 void write_particles_csv(const Grains& g, const std::filesystem::path& path) {
+  const bool with_c = !g.c.empty();  // the body-y semi-axis, after b, when a grain has one
   write_file_atomically(path, [&](std::ostream& os) {
     std::string line;
     for (std::size_t c = 0; c < kParticleColumns.size(); ++c) {
       if (c) line += ',';
       line += kParticleColumns[c];
+      if (with_c && c == kB) {
+        line += ',';
+        line += kParticleColumnC;
+      }
     }
     line += '\n';
     os << line;
@@ -71,6 +76,10 @@ void write_particles_csv(const Grains& g, const std::filesystem::path& path) {
       for (double v : vals) {
         line += ',';
         csv::append_double(line, v);
+      }
+      if (with_c) {
+        line += ',';
+        csv::append_double(line, g.c[i]);
       }
       line += g.fixed[i] ? ",1\n" : ",0\n";
       os << line;
@@ -106,6 +115,7 @@ Grains parse_particles_csv(std::string_view text, const std::string& file, doubl
   const std::size_t header_line = li + 1;
   const std::vector<std::string_view> header = csv::split(lines[li]);
   std::array<std::optional<std::size_t>, kNumCols> pos{};
+  std::optional<std::size_t> pos_c;  // the optional body-y semi-axis
   std::unordered_map<std::string_view, std::size_t> seen;
   for (std::size_t f = 0; f < header.size(); ++f) {
     if (auto [it, fresh] = seen.emplace(header[f], f); !fresh && !header[f].empty()) {
@@ -117,6 +127,7 @@ Grains parse_particles_csv(std::string_view text, const std::string& file, doubl
     for (std::size_t c = 0; c < kNumCols; ++c) {
       if (header[f] == kParticleColumns[c]) pos[c] = f;
     }
+    if (header[f] == kParticleColumnC) pos_c = f;
   }
   for (std::size_t c = 0; c < kNumCols; ++c) {
     if (!pos[c]) {
@@ -173,8 +184,22 @@ Grains parse_particles_csv(std::string_view text, const std::string& file, doubl
     }
     if (std::abs(norm - 1.0) > kUnitNormRounding) q.coeffs() /= norm;
 
-    const Spheroid s{val[kA], val[kB]};
-    g.add(*id, s, density, Vec3(val[kX], val[kY], val[kZ]), q, val[kFixed] == 1.0);
+    const Vec3 x(val[kX], val[kY], val[kZ]);
+    if (pos_c) {
+      const std::string_view f = fields[*pos_c];
+      const auto c = csv::parse_double(f);
+      const auto fail_c = [&](const std::string& what) {
+        return InputError(
+            fmt::format("{}:{}: column '{}': {}", file, line_no, kParticleColumnC, what));
+      };
+      if (!c) throw fail_c(fmt::format("'{}' is not a number", f));
+      if (!(*c > 0.0) || !std::isfinite(*c)) {
+        throw fail_c(fmt::format("semi-axis c = {} must be > 0 and finite", f));
+      }
+      g.add(*id, Ellipsoid{val[kA], *c, val[kB]}, density, x, q, val[kFixed] == 1.0);
+    } else {
+      g.add(*id, Spheroid{val[kA], val[kB]}, density, x, q, val[kFixed] == 1.0);
+    }
     g.q.back() = q;  // add() normalises again; keep the file's unit quaternion bit for bit
     g.v.back() = Vec3(val[kVx], val[kVy], val[kVz]);
     g.w.back() = Vec3(val[kWx], val[kWy], val[kWz]);

@@ -18,6 +18,11 @@ inline constexpr std::array<std::string_view, 17> kParticleColumns = {
     "id", "x",  "y",  "z",  "qw", "qx", "qy", "qz",   "vx",
     "vy", "vz", "wx", "wy", "wz", "a",  "b",  "fixed"};
 
+/// The optional column after b: the body-y semi-axis c of triaxial grains (absent = a; a is
+/// along body x, b along body z, the spheroid's symmetry axis). Written when the grains have it
+/// (Grains::c), read when the header has it.
+inline constexpr std::string_view kParticleColumnC = "c";
+
 /// Writes every grain with 17 significant digits ("{:.17g}"), so that reading the file back
 /// gives bit-identical doubles. Written atomically (write_file_atomically).
 void write_particles_csv(const Grains& g, const std::filesystem::path& path);

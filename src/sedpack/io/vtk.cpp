@@ -88,6 +88,7 @@ Mat3 glyph_shape_tensor(const Spheroid& s, const Vec3& u) {
 }
 
 void write_vtu(const Grains& g, const std::filesystem::path& path, VtuEncoding enc, double time) {
+  require_spheroids(g, "the VTK writer");
   const std::size_t n = g.size();
   std::vector<Array> point_data;
   {

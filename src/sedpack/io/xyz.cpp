@@ -13,6 +13,7 @@ namespace sedpack {
 
 void write_extended_xyz(const Grains& g, const PeriodicXY& box, const std::filesystem::path& path,
                         double time) {
+  require_spheroids(g, "the XYZ writer");
   const std::size_t n = g.size();
   double z_lo = 0.0, z_top = 0.0, max_b = 0.0;
   for (std::size_t i = 0; i < n; ++i) {

@@ -43,7 +43,21 @@ std::vector<Vec3> long_axes(const Grains& g) {
 }  // namespace
 
 PairShapes::PairShapes(const Grains& g) {
-  for (const Spheroid& s : g.shape) {
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const Spheroid& s = g.shape[k];
+    if (!g.c.empty() && g.c[k] != s.a) {
+      // A triaxial grain is bounded by its bounding sphere: no capsule, no slab, and turning
+      // moves no point of the bound.
+      const Ellipsoid e = g.ellipsoid(k);
+      radius.push_back(e.bounding_radius());
+      half_length.push_back(0.0);
+      cap_radius.push_back(e.bounding_radius());
+      inner_radius.push_back(e.inscribed_radius());
+      turn_lever.push_back(0.0);
+      equatorial.push_back(e.bounding_radius());
+      axial.push_back(e.bounding_radius());
+      continue;
+    }
     radius.push_back(s.bounding_radius());
     half_length.push_back(s.capsule_half_length());
     cap_radius.push_back(s.capsule_radius());

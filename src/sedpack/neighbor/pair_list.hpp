@@ -30,7 +30,11 @@ namespace sedpack {
 /// the symmetry axis, 0 for a sphere and an oblate grain, and its radius), the inscribed radius
 /// (separation certificates), the turning lever of the staleness test (h for a prolate grain, 0
 /// for a sphere, the bounding radius for an oblate grain, whose slab test depends on its axis)
-/// and the semi-axes a (equatorial) and b (along the axis) for the oblate slab test.
+/// and the semi-axes a (equatorial) and b (along the axis) for the oblate slab test. A triaxial
+/// grain (Grains::c) is its bounding sphere here: half-length 0, turning lever 0, both semi-axes
+/// the bounding radius. The separation certificates (GrainMotion::body) do not hold for it, since
+/// its twist about the tracked axis moves its surface: the engine's EllipsoidShape runs without
+/// them.
 /// The turning lever of grain_motion's staleness test for one shape (PairShapes::turn_lever).
 [[nodiscard]] inline double turn_lever(const Spheroid& s) {
   return s.is_oblate() ? s.bounding_radius() : s.capsule_half_length();

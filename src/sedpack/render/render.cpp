@@ -27,6 +27,7 @@ using Srgb8 = std::array<std::uint8_t, 3>;
 constexpr int kTilePixels = 16;  // screen-space bin edge [output pixels]
 
 void validate(const Grains& g, const PeriodicXY& box, const RenderSettings& s) {
+  require_spheroids(g, "the renderer");
   if (s.width < 16 || s.height < 16 || s.width > 16384 || s.height > 16384) {
     throw std::invalid_argument(fmt::format(
         "render: image size {}x{} out of range (each side 16..16384 pixels)", s.width, s.height));

@@ -5,8 +5,11 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
+#include "sedpack/geometry/ellipsoid.hpp"
 #include "sedpack/geometry/spheroid.hpp"
 
 namespace sedpack {
@@ -22,13 +25,30 @@ struct Grains {
   std::vector<Vec3> force;  ///< net force of the current step [N]
   std::vector<Vec3> torque;  ///< net torque about the centre, lab frame [N m]
   // --- cold: set at setup ---
+  /// Semi-axes a (body x) and b (body z) of every grain; a spheroid's symmetry axis is body z.
   std::vector<Spheroid> shape;
+  /// Semi-axis along body y of every grain, or empty when every grain is a spheroid (c = a).
+  /// Triaxial grains run with EllipsoidShape (engine/shape_policy.hpp); the layers that take
+  /// spheroids only (analysis, file outputs, renderer, checkpoints, Stokes fluid) refuse a state
+  /// that has them (require_spheroids).
+  std::vector<double> c;
   std::vector<double> mass;         ///< [kg]
   std::vector<Vec3> inertia;        ///< body-frame principal moments [kg m^2]
   std::vector<std::uint8_t> fixed;  ///< 1 = held in place (base layer)
   std::vector<std::int64_t> id;     ///< stable identifier written to outputs
 
   [[nodiscard]] std::size_t size() const { return x.size(); }
+  /// True when some grain is not a spheroid (its c differs from its a).
+  [[nodiscard]] bool has_triaxial() const {
+    for (std::size_t k = 0; k < c.size(); ++k) {
+      if (c[k] != shape[k].a) return true;
+    }
+    return false;
+  }
+  /// Grain k's semi-axes along body x, y, z.
+  [[nodiscard]] Ellipsoid ellipsoid(std::size_t k) const {
+    return {shape[k].a, c.empty() ? shape[k].a : c[k], shape[k].b};
+  }
 
   /// Appends one grain at rest; mass and inertia from the shape and density.
   void add(std::int64_t gid, const Spheroid& s, double density, const Vec3& pos, const Quat& ori,
@@ -46,6 +66,28 @@ struct Grains {
     mass.push_back(m);
     inertia.push_back(s.body_inertia(m));
     fixed.push_back(is_fixed ? 1 : 0);
+    if (!c.empty()) c.push_back(s.a);
+  }
+  /// Appends one grain of semi-axes e (body x, y, z) at rest; mass and inertia from e and the
+  /// density (for ay = ax those of the spheroid, the same bits as add(Spheroid)). The first such
+  /// grain gives every grain before it its c = a.
+  void add(std::int64_t gid, const Ellipsoid& e, double density, const Vec3& pos, const Quat& ori,
+           bool is_fixed) {
+    if (c.size() < size()) {
+      c.resize(size());
+      for (std::size_t k = 0; k < size(); ++k) c[k] = shape[k].a;
+    }
+    add(gid, Spheroid{e.ax, e.az}, density, pos, ori, is_fixed);  // pushes c = a unless c is empty
+    if (c.size() < size()) {
+      c.push_back(e.ay);
+    } else {
+      c.back() = e.ay;
+    }
+    if (e.ay != e.ax) {  // a spheroid keeps the spheroid's mass and inertia, bit for bit
+      const double m = density * e.volume();
+      mass.back() = m;
+      inertia.back() = e.body_inertia(m);
+    }
   }
   /// Sets the body-frame angular momentum from the lab angular velocity w (after w was set from a
   /// file, for example): L_body = I * (R^T w).
@@ -70,6 +112,7 @@ struct Grains {
     apply(force);
     apply(torque);
     apply(shape);
+    if (!c.empty()) apply(c);
     apply(mass);
     apply(inertia);
     apply(fixed);
@@ -90,5 +133,15 @@ struct Grains {
     id.reserve(n);
   }
 };
+
+/// Throws std::invalid_argument naming `what` when g holds a triaxial grain: for the layers that
+/// take spheroids only (Grains::c).
+inline void require_spheroids(const Grains& g, const char* what) {
+  if (g.has_triaxial()) {
+    throw std::invalid_argument(std::string(what) +
+                                ": triaxial grains (a semi-axis c different from a) are not "
+                                "supported here; only the engine steps them");
+  }
+}
 
 }  // namespace sedpack
