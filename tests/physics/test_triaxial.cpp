@@ -5,11 +5,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <random>
 
 #include "engine_fixture.hpp"
 #include "sedpack/analysis/packing.hpp"
 #include "sedpack/engine/shape_policy.hpp"
+#include "sedpack/io/xyz.hpp"
 
 using namespace sedpack;
 using namespace sedpack::test;
@@ -51,9 +53,12 @@ TEST(Triaxial, GrainsCarryTheirThirdSemiAxisAndTheSpheroidLayersRefuseThem) {
   g.permute({1, 0});
   EXPECT_EQ(g.c[0], e.ay);
   EXPECT_EQ(g.id[0], 1);
-  // The layers that take spheroids only say so instead of using a wrong volume or shape.
+  // The analysis measures them (tests/unit/test_triaxial_analysis.cpp); the layers that take
+  // spheroids only say so instead of using a wrong volume or shape.
   const PeriodicXY box{0.05, 0.05};
-  EXPECT_THROW((void)analyze_packing(g, {}, box, AnalysisParams{}), std::invalid_argument);
+  EXPECT_NO_THROW((void)analyze_packing(g, {}, box, AnalysisParams{}));
+  EXPECT_THROW(write_extended_xyz(g, box, "unused.xyz"), std::invalid_argument);
+  EXPECT_FALSE(std::filesystem::exists("unused.xyz"));
   Config c = isolated_config();
   EXPECT_THROW((void)make_engine(c, g, make_engine_settings(c, 1e-6)), std::invalid_argument);
 }

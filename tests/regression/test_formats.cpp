@@ -202,6 +202,45 @@ class Formats : public ::testing::Test {
                                        analysis().string(), "--quiet", "--set", kEmptySlab});
     rc_analyze_ = an.code;
     err_ += an.err;
+    // The same state with triaxial grains: run A's particles.csv with a column c = 0.8 a.
+    write_text(triaxial_csv(), with_column_c(slurp(run_a() / "particles.csv")));
+    const Outcome tri = sedpack(
+        *tmp_, {"analyze", triaxial_csv().string(), "--config", (run_a() / "config.toml").string(),
+                "--out", analysis_triaxial().string(), "--quiet"});
+    rc_analyze_triaxial_ = tri.code;
+    err_ += tri.err;
+  }
+  /// particles.csv text with the column c = 0.8 a inserted after b.
+  static std::string with_column_c(const std::string& text) {
+    std::string out;
+    std::size_t ia = 0, ib = 0;
+    bool header = true;
+    std::size_t from = 0;
+    while (from < text.size()) {
+      const std::size_t nl = text.find('\n', from);
+      const std::string line = text.substr(from, nl - from);
+      from = nl == std::string::npos ? text.size() : nl + 1;
+      std::vector<std::string> f;
+      std::size_t s0 = 0;
+      for (std::size_t k = 0; k <= line.size(); ++k) {
+        if (k == line.size() || line[k] == ',') {
+          f.push_back(line.substr(s0, k - s0));
+          s0 = k + 1;
+        }
+      }
+      if (header) {
+        ia = static_cast<std::size_t>(std::find(f.begin(), f.end(), "a") - f.begin());
+        ib = static_cast<std::size_t>(std::find(f.begin(), f.end(), "b") - f.begin());
+        f.insert(f.begin() + static_cast<std::ptrdiff_t>(ib) + 1, "c");
+        header = false;
+      } else if (f.size() > ib) {
+        f.insert(f.begin() + static_cast<std::ptrdiff_t>(ib) + 1,
+                 std::to_string(0.8 * std::stod(f[ia])));
+      }
+      for (std::size_t k = 0; k < f.size(); ++k) out += (k ? "," : "") + f[k];
+      out += '\n';
+    }
+    return out;
   }
   static void TearDownTestSuite() {
     delete tmp_;
@@ -218,18 +257,26 @@ class Formats : public ::testing::Test {
   static fs::path run_a() { return *tmp_ / "run"; }
   static fs::path run_b() { return *tmp_ / "stokes"; }
   static fs::path analysis() { return *tmp_ / "analysis"; }
+  static fs::path triaxial_csv() { return *tmp_ / "triaxial.csv"; }
+  static fs::path analysis_triaxial() { return *tmp_ / "analysis_triaxial"; }
+  /// Documented summary keys less those written only for triaxial grains.
+  static Names without_body_axes(Names n) {
+    n.erase(std::remove(n.begin(), n.end(), "body_axes"), n.end());
+    return n;
+  }
 
   /// A slab that holds no mobile grain's centre: the base layer's height, below the fill.
   static constexpr const char* kEmptySlab = "analysis.slab=[0.0, 0.001]";
 
   static TempDir* tmp_;
-  static int rc_a_, rc_b_, rc_analyze_;
+  static int rc_a_, rc_b_, rc_analyze_, rc_analyze_triaxial_;
   static std::string err_;
   FormatsDoc doc_;
 };
 TempDir* Formats::tmp_ = nullptr;
 int Formats::rc_a_ = -1;
 int Formats::rc_b_ = -1;
+int Formats::rc_analyze_triaxial_ = -1;
 int Formats::rc_analyze_ = -1;
 std::string Formats::err_;
 
@@ -259,7 +306,9 @@ TEST_F(Formats, AnalyzeWritesTheDocumentedColumnsOfContactsAndProfile) {
 }
 
 TEST_F(Formats, EverySummaryKeyIsDocumentedAndEveryDocumentedKeyIsWritten) {
-  const Names documented = doc_.names("summary.json");
+  // body_axes is written only for triaxial grains (AnalyzeOfTriaxialGrainsWritesBodyAxes).
+  ASSERT_TRUE(as_set(doc_.names("summary.json")).count("body_axes"));
+  const Names documented = without_body_axes(doc_.names("summary.json"));
   // Present only with the Stokes fluid ("fluid") or a warning ("warnings"): run A has neither,
   // run B has both.
   const Names optional = {"fluid", "warnings"};
@@ -305,8 +354,29 @@ TEST_F(Formats, TheNestedObjectsOfSummaryJsonHaveTheDocumentedKeys) {
 
 TEST_F(Formats, AnalyzeSummaryHasExactlyTheDocumentedKeys) {
   // With the empty slab, "warnings" is there too: every documented key is written.
-  expect_same(doc_.names("analysis/summary.json"),
+  expect_same(without_body_axes(doc_.names("analysis/summary.json")),
               json_keys(read_json(analysis() / "summary.json")), "analysis/summary.json", false);
+}
+
+// sedpack analyze on a state with triaxial grains (a particles.csv with the column c) writes the
+// documented keys, body_axes among them (no empty slab here, so no warnings), and each of its
+// three entries has the documented fields.
+TEST_F(Formats, AnalyzeOfTriaxialGrainsWritesBodyAxes) {
+  ASSERT_EQ(rc_analyze_triaxial_, 0) << err_;
+  const auto j = read_json(analysis_triaxial() / "summary.json");
+  Names expected = doc_.names("analysis/summary.json");
+  expected.erase(std::remove(expected.begin(), expected.end(), "warnings"), expected.end());
+  expect_same(expected, json_keys(j), "analysis/summary.json of triaxial grains", false);
+  ASSERT_TRUE(j["body_axes"].is_array());
+  ASSERT_EQ(j["body_axes"].size(), 3U);
+  const char* axes[] = {"x", "y", "z"};
+  for (std::size_t k = 0; k < 3; ++k) {
+    const auto& e = j["body_axes"][k];
+    EXPECT_EQ(e["axis"], axes[k]);
+    expect_same({"axis", "chi", "s2", "qzz", "director"}, json_keys(e), "a body_axes entry", false);
+    EXPECT_TRUE(e["chi"].is_number());
+  }
+  EXPECT_TRUE(j["packing_fraction"].is_number());
 }
 
 TEST_F(Formats, EveryVtuPointArrayIsDocumentedWithItsTypeAndComponents) {

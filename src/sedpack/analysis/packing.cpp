@@ -15,6 +15,7 @@
 #include "sedpack/contact/floor.hpp"
 #include "sedpack/contact/oriented.hpp"
 #include "sedpack/contact/perram_wertheim.hpp"
+#include "sedpack/engine/shape_policy.hpp"
 #include "sedpack/io/atomic_file.hpp"
 #include "sedpack/neighbor/cell_grid.hpp"
 
@@ -28,6 +29,28 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// sphere is an arbitrary body direction, so it takes no part in orientational averages.
 bool is_sphere(const Spheroid& s) {
   return std::fabs(s.b - s.a) <= 1e-9 * std::fabs(s.b);
+}
+
+/// Grain i of g is triaxial (its semi-axis c differs from a: Grains::c).
+bool is_triaxial(const Grains& g, std::size_t i) {
+  return !g.c.empty() && g.c[i] != g.shape[i].a;
+}
+
+/// Half-height of grain i along z (its extent above and below its centre).
+double half_height(const Grains& g, std::size_t i, const Vec3& u) {
+  if (is_triaxial(g, i)) {
+    return g.ellipsoid(i).support_distance(g.q[i].normalized().toRotationMatrix(), Vec3::UnitZ());
+  }
+  return g.shape[i].half_height(u);
+}
+
+/// Volume of grain i between the planes z_lo and z_hi.
+double slab_volume(const Grains& g, std::size_t i, const Vec3& u, double z_lo, double z_hi) {
+  if (is_triaxial(g, i)) {
+    return g.ellipsoid(i).slab_volume(g.q[i].normalized().toRotationMatrix(), g.x[i].z(), z_lo,
+                                      z_hi);
+  }
+  return g.shape[i].slab_volume(u, g.x[i].z(), z_lo, z_hi);
 }
 
 /// Largest profile that is accepted; beyond it the grains' z range is surely corrupt.
@@ -61,7 +84,7 @@ double base_layer_top(const Grains& g, double floor_z) {
   for (std::size_t i = 0; i < g.size(); ++i) {
     if (g.fixed[i] != 0) {
       any = true;
-      top = std::max(top, g.x[i].z() + g.shape[i].half_height(long_axis(g.q[i]).normalized()));
+      top = std::max(top, g.x[i].z() + half_height(g, i, long_axis(g.q[i]).normalized()));
     }
   }
   return any ? top : floor_z;
@@ -69,7 +92,6 @@ double base_layer_top(const Grains& g, double floor_z) {
 
 AnalysisResult analyze_packing(const Grains& g, const ContactList& contacts, const PeriodicXY& box,
                                const AnalysisParams& p) {
-  require_spheroids(g, "the packing analysis");
   if (!(box.lx > 0.0) || !(box.ly > 0.0)) {
     throw std::invalid_argument(
         fmt::format("analysis: box sides must be > 0 (got lx = {}, ly = {})", box.lx, box.ly));
@@ -102,8 +124,8 @@ AnalysisResult analyze_packing(const Grains& g, const ContactList& contacts, con
   std::int64_t n_mobile = 0;
   for (std::size_t i = 0; i < n; ++i) {
     u[i] = long_axis(g.q[i]).normalized();
-    H[i] = g.shape[i].half_height(u[i]);
-    all_spheres = all_spheres && is_sphere(g.shape[i]);
+    H[i] = half_height(g, i, u[i]);
+    all_spheres = all_spheres && !is_triaxial(g, i) && is_sphere(g.shape[i]);
     n_mobile += g.fixed[i] == 0 ? 1 : 0;
   }
   r.n_particles = n_mobile;
@@ -164,14 +186,13 @@ AnalysisResult analyze_packing(const Grains& g, const ContactList& contacts, con
     const double cz = g.x[i].z();
     const std::int64_t k0 = bin_of(cz - H[i]), k1 = bin_of(cz + H[i]);
     for (std::int64_t k = k0; k <= k1; ++k) {
-      bin_volume[static_cast<std::size_t>(k)] +=
-          g.shape[i].slab_volume(u[i], cz, edge(k), edge(k + 1));
+      bin_volume[static_cast<std::size_t>(k)] += slab_volume(g, i, u[i], edge(k), edge(k + 1));
     }
   }
   const auto add_to = [&](Tally& t, std::size_t i) {
     ++t.n;
     t.contacts += ncontacts[i];
-    if (!is_sphere(g.shape[i])) {
+    if (is_triaxial(g, i) || !is_sphere(g.shape[i])) {
       const double c = u[i].z();
       ++t.n_axis;
       t.cos2 += c * c;
@@ -266,7 +287,7 @@ AnalysisResult analyze_packing(const Grains& g, const ContactList& contacts, con
   if (std::isfinite(lo) && std::isfinite(hi)) {
     double vol = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
-      vol += g.shape[i].slab_volume(u[i], g.x[i].z(), lo, hi);
+      vol += slab_volume(g, i, u[i], lo, hi);
     }
     r.packing_fraction = vol / (area * (hi - lo));
   }
@@ -296,7 +317,7 @@ AnalysisResult analyze_packing(const Grains& g, const ContactList& contacts, con
       count_hist.resize(static_cast<std::size_t>(c) + 1, 0);
     }
     ++count_hist[static_cast<std::size_t>(c)];
-    if (!is_sphere(g.shape[i])) {
+    if (is_triaxial(g, i) || !is_sphere(g.shape[i])) {
       const double ac = std::fabs(u[i].z());
       const int kb = std::min(19, static_cast<int>(ac * 20.0));
       ++r.cos_theta.counts[static_cast<std::size_t>(kb)];
@@ -312,6 +333,43 @@ AnalysisResult analyze_packing(const Grains& g, const ContactList& contacts, con
   r.contact_count.edges.resize(count_hist.size() + 1);
   for (std::size_t k = 0; k < r.contact_count.edges.size(); ++k) {
     r.contact_count.edges[k] = static_cast<double>(k);
+  }
+
+  // Triaxial grains: the order of each body axis over the triaxial mobile grains in the slab.
+  if (g.has_triaxial()) {
+    std::array<Tally, 3> axes;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double z = g.x[i].z();
+      if (g.fixed[i] != 0 || !(z >= lo && z < hi) || !is_triaxial(g, i)) continue;
+      const Mat3 R = g.q[i].normalized().toRotationMatrix();
+      for (int c = 0; c < 3; ++c) {
+        const Vec3 e = R.col(c);
+        Tally& t = axes[static_cast<std::size_t>(c)];
+        ++t.n_axis;
+        t.cos2 += e.z() * e.z();
+        t.p2 += 1.5 * e.z() * e.z() - 0.5;
+        t.uu += e * e.transpose();
+      }
+    }
+    r.body_axes.resize(3);
+    for (std::size_t c = 0; c < 3; ++c) {
+      const Tally& t = axes[c];
+      AxisOrder& o = r.body_axes[c];
+      if (t.n_axis == 0) {
+        o.chi = o.s2 = o.qzz = kNaN;
+        o.director = Vec3::Constant(kNaN);
+        continue;
+      }
+      const double na = static_cast<double>(t.n_axis);
+      o.chi = 1.0 - 3.0 * t.cos2 / na;
+      o.qzz = t.p2 / na;
+      const Eigen::SelfAdjointEigenSolver<Mat3> es(1.5 * t.uu / na - 0.5 * Mat3::Identity());
+      o.s2 = es.eigenvalues()(2);
+      Vec3 d = es.eigenvectors().col(2).normalized();
+      const double key = d.z() != 0.0 ? d.z() : (d.x() != 0.0 ? d.x() : d.y());
+      if (key < 0.0) d = -d;
+      o.director = d;
+    }
   }
 
   if (!all_spheres) {
@@ -337,23 +395,28 @@ AnalysisResult analyze_packing(const Grains& g, const ContactList& contacts, con
   return r;
 }
 
-ContactList find_contacts(const Grains& g, const PeriodicXY& box, double normal_stiffness,
-                          double floor_z) {
-  require_spheroids(g, "the contact finder");
-  if (!(box.lx > 0.0) || !(box.ly > 0.0)) {
-    throw std::invalid_argument(
-        fmt::format("find_contacts: box sides must be > 0 (got lx = {}, ly = {})", box.lx, box.ly));
-  }
+namespace {
+
+/// find_contacts for the grains' shape policy (engine/shape_policy.hpp): the spheroids' narrow
+/// phase with the capsule filter, or the triaxial one (3x3 solver, bounding spheres only).
+template <ShapePolicy Shape>
+ContactList find_contacts_as(const Grains& g, const PeriodicXY& box, double normal_stiffness,
+                             double floor_z) {
+  constexpr bool kSpheroids = std::same_as<typename Shape::Geometry, Spheroid>;
   const std::size_t n = g.size();
   ContactList out;
   if (n == 0) {
     return out;
   }
-  std::vector<OrientedSpheroid> os(n);
+  std::vector<typename Shape::Oriented> os(n);
+  std::vector<double> bound(n);
   double rb = 0.0, zmin = std::numeric_limits<double>::infinity(), zmax = -zmin;
   for (std::size_t i = 0; i < n; ++i) {
-    os[i] = OrientedSpheroid(g.shape[i], box.wrap(g.x[i]), long_axis(g.q[i]).normalized());
-    rb = std::max(rb, g.shape[i].bounding_radius());
+    const auto& geometry = Shape::geometry(g, i);
+    Shape::place(os[i], Shape::body(geometry), box.wrap(g.x[i]), g.q[i].normalized(),
+                 long_axis(g.q[i]).normalized());
+    bound[i] = geometry.bounding_radius();
+    rb = std::max(rb, bound[i]);
     zmin = std::min(zmin, os[i].c.z());
     zmax = std::max(zmax, os[i].c.z());
   }
@@ -378,11 +441,10 @@ ContactList find_contacts(const Grains& g, const PeriodicXY& box, double normal_
 #pragma omp for schedule(dynamic, 256)
     for (std::int64_t ii = 0; ii < static_cast<std::int64_t>(n); ++ii) {
       const auto i = static_cast<std::size_t>(ii);
-      const OrientedSpheroid& A = os[i];
-      const Spheroid& sa = g.shape[i];
+      const auto& A = os[i];
       const bool fixed_i = g.fixed[i] != 0;
       if (!fixed_i) {
-        const FloorContact fc = floor_contact(A, floor_z);
+        const FloorContact fc = Shape::floor(A, floor_z);
         if (fc.touching) {
           ContactRecord rec;
           rec.i = ii;
@@ -401,16 +463,19 @@ ContactList find_contacts(const Grains& g, const PeriodicXY& box, double normal_
         for (std::int32_t s = index.start[cells[m]]; s < index.start[cells[m] + 1]; ++s) {
           const auto j = static_cast<std::size_t>(index.items[s]);
           if (j <= i || (fixed_i && g.fixed[j] != 0)) continue;
-          const Spheroid& sb = g.shape[j];
-          OrientedSpheroid B = os[j];
+          auto B = os[j];
           B.c = A.c + box.minimum_image(os[j].c - A.c);
-          const double reach = sa.bounding_radius() + sb.bounding_radius();
+          const double reach = bound[i] + bound[j];
           if ((B.c - A.c).squaredNorm() >= reach * reach) continue;
-          if (!capsules_overlap(A.c, A.u, sa.capsule_half_length(), sa.capsule_radius(), B.c, B.u,
-                                sb.capsule_half_length(), sb.capsule_radius())) {
-            continue;
+          if constexpr (kSpheroids) {
+            const Spheroid& sa = g.shape[i];
+            const Spheroid& sb = g.shape[j];
+            if (!capsules_overlap(A.c, A.u, sa.capsule_half_length(), sa.capsule_radius(), B.c, B.u,
+                                  sb.capsule_half_length(), sb.capsule_radius())) {
+              continue;
+            }
           }
-          const PWContact pc = perram_wertheim(A, B);
+          const PWContact pc = Shape::contact(A, B, -1.0, PWSettings{});
           if (!pc.touching || !(pc.overlap > 0.0)) continue;
           ContactRecord rec;
           rec.i = ii;
@@ -433,6 +498,18 @@ ContactList find_contacts(const Grains& g, const PeriodicXY& box, double normal_
     return x.i != y.i ? x.i < y.i : x.j < y.j;
   });
   return out;
+}
+
+}  // namespace
+
+ContactList find_contacts(const Grains& g, const PeriodicXY& box, double normal_stiffness,
+                          double floor_z) {
+  if (!(box.lx > 0.0) || !(box.ly > 0.0)) {
+    throw std::invalid_argument(
+        fmt::format("find_contacts: box sides must be > 0 (got lx = {}, ly = {})", box.lx, box.ly));
+  }
+  return g.has_triaxial() ? find_contacts_as<EllipsoidShape>(g, box, normal_stiffness, floor_z)
+                          : find_contacts_as<SpheroidShape>(g, box, normal_stiffness, floor_z);
 }
 
 std::string empty_slab_warning(const AnalysisResult& r) {
@@ -471,6 +548,21 @@ nlohmann::json analysis_to_json(const AnalysisResult& r) {
     j["director"] = nullptr;
   }
   j["histograms"] = {{"cos_theta", hist(r.cos_theta)}, {"contact_count", hist(r.contact_count)}};
+  if (!r.body_axes.empty()) {
+    json axes = json::array();
+    const char* names[] = {"x", "y", "z"};
+    for (std::size_t c = 0; c < r.body_axes.size(); ++c) {
+      const AxisOrder& o = r.body_axes[c];
+      json d = nullptr;
+      if (o.director.allFinite()) d = json::array({o.director.x(), o.director.y(), o.director.z()});
+      axes.push_back({{"axis", names[c]},
+                      {"chi", num(o.chi)},
+                      {"s2", num(o.s2)},
+                      {"qzz", num(o.qzz)},
+                      {"director", d}});
+    }
+    j["body_axes"] = axes;
+  }
   return j;
 }
 

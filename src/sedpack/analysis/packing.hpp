@@ -37,6 +37,12 @@ struct Histogram {
   std::vector<std::int64_t> counts;
 };
 
+/// The order of one body axis over the triaxial grains of the slab (docs/ANALYSIS.md).
+struct AxisOrder {
+  double chi = 0.0, s2 = 0.0, qzz = 0.0;
+  Vec3 director = Vec3::Zero();  ///< z >= 0
+};
+
 struct AnalysisResult {
   double bed_bottom = 0.0;               ///< [m] top of the fixed base layer
   double bed_top = 0.0;                  ///< [m] where Phi(z) falls below half its bulk value
@@ -51,6 +57,10 @@ struct AnalysisResult {
   std::vector<ProfileBin> profile;
   Histogram cos_theta;      ///< |cos theta| of the (non-spherical) mobile grains in the slab
   Histogram contact_count;  ///< contacts per mobile grain in the slab, unit bins 0..max
+  /// Body x, y and z axes of the triaxial mobile grains in the slab; empty without triaxial
+  /// grains. (chi, s2, qzz and director above are of the tracked axis, body z, of every
+  /// non-spherical grain.)
+  std::vector<AxisOrder> body_axes;
 };
 
 /// Top of the fixed base layer: max over fixed grains of z + H, or floor_z when there are none.

@@ -16,7 +16,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 StructureResult analyze_structure(const Grains& g, const ContactList& contacts,
                                   const PeriodicXY& box, const AnalysisResult& packing,
                                   int rattler_contacts) {
-  require_spheroids(g, "the structure analysis");
   StructureResult s;
   const std::size_t n = g.size();
   const double lo = packing.slab[0], hi = packing.slab[1];
@@ -110,7 +109,11 @@ StructureResult analyze_structure(const Grains& g, const ContactList& contacts,
   // --- g(r) ---
   std::vector<double> diameters;
   for (std::size_t i = 0; i < n; ++i) {
-    if (g.fixed[i] == 0) diameters.push_back(2.0 * g.shape[i].equivalent_radius());
+    if (g.fixed[i] == 0) {
+      const bool triaxial = !g.c.empty() && g.c[i] != g.shape[i].a;
+      diameters.push_back(
+          2.0 * (triaxial ? g.ellipsoid(i).equivalent_radius() : g.shape[i].equivalent_radius()));
+    }
   }
   if (diameters.empty() || !std::isfinite(lo) || !std::isfinite(hi) || !(hi > lo)) return s;
   std::nth_element(diameters.begin(), diameters.begin() + diameters.size() / 2, diameters.end());

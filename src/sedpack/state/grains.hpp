@@ -28,9 +28,10 @@ struct Grains {
   /// Semi-axes a (body x) and b (body z) of every grain; a spheroid's symmetry axis is body z.
   std::vector<Spheroid> shape;
   /// Semi-axis along body y of every grain, or empty when every grain is a spheroid (c = a).
-  /// Triaxial grains run with EllipsoidShape (engine/shape_policy.hpp); the layers that take
-  /// spheroids only (analysis, file outputs, renderer, checkpoints, Stokes fluid) refuse a state
-  /// that has them (require_spheroids).
+  /// Triaxial grains are stepped by the engine with EllipsoidShape (engine/shape_policy.hpp),
+  /// read and written by particles.csv and measured by the analysis; the layers that take
+  /// spheroids only (the spheroid engine, VTK/XYZ/LAMMPS outputs, renderer, checkpoints) refuse a
+  /// state that has them (require_spheroids).
   std::vector<double> c;
   std::vector<double> mass;         ///< [kg]
   std::vector<Vec3> inertia;        ///< body-frame principal moments [kg m^2]
@@ -140,7 +141,7 @@ inline void require_spheroids(const Grains& g, const char* what) {
   if (g.has_triaxial()) {
     throw std::invalid_argument(std::string(what) +
                                 ": triaxial grains (a semi-axis c different from a) are not "
-                                "supported here; only the engine steps them");
+                                "supported here yet (docs/PHYSICS.md, \"Triaxial ellipsoids\")");
   }
 }
 
