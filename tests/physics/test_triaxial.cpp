@@ -11,7 +11,7 @@
 #include "engine_fixture.hpp"
 #include "sedpack/analysis/packing.hpp"
 #include "sedpack/engine/shape_policy.hpp"
-#include "sedpack/io/xyz.hpp"
+#include "sedpack/io/lammps_data.hpp"
 
 using namespace sedpack;
 using namespace sedpack::test;
@@ -57,8 +57,8 @@ TEST(Triaxial, GrainsCarryTheirThirdSemiAxisAndTheSpheroidLayersRefuseThem) {
   // spheroids only say so instead of using a wrong volume or shape.
   const PeriodicXY box{0.05, 0.05};
   EXPECT_NO_THROW((void)analyze_packing(g, {}, box, AnalysisParams{}));
-  EXPECT_THROW(write_extended_xyz(g, box, "unused.xyz"), std::invalid_argument);
-  EXPECT_FALSE(std::filesystem::exists("unused.xyz"));
+  EXPECT_THROW(write_lammps_data(g, box, "unused.data"), std::invalid_argument);
+  EXPECT_FALSE(std::filesystem::exists("unused.data"));
   Config c = isolated_config();
   EXPECT_THROW((void)make_engine(c, g, make_engine_settings(c, 1e-6)), std::invalid_argument);
 }

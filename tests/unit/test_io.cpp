@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <Eigen/Eigenvalues>
 #include <bit>
 #include <charconv>
 #include <cmath>
@@ -630,6 +631,51 @@ TEST_F(IoTest, PvdListsFramesInOrderAndResumeDropsLaterFrames) {
 }
 
 // --------------------------------------------------------------------------------------- XYZ
+
+// A triaxial grain is drawn with its own semi-axes: XYZ's aspherical_shape is (a, c, b), the VTU's
+// semi_axes are named a, c, b and its shape tensor R diag(a, c, b) R^T maps the unit sphere onto
+// the grain (its eigenvalues are the semi-axes).
+TEST_F(IoTest, XyzAndVtuDrawTriaxialGrainsWithTheirThreeSemiAxes) {
+  Grains g;
+  const Ellipsoid e = Ellipsoid::from_equivalent_radius(2e-3, {1.0, 0.7, 0.5});
+  const Quat q(Eigen::AngleAxisd(0.9, Vec3(1.0, -2.0, 0.5).normalized()));
+  g.add(0, e, 2700.0, Vec3(0.01, 0.02, 0.03), q, false);
+  const fs::path xyz = dir_ / "t.xyz";
+  write_extended_xyz(g, PeriodicXY{0.05, 0.05}, xyz);
+  std::istringstream is(lines_of(slurp(xyz)).at(2));
+  std::string species;
+  double id = 0, v[3 + 3 + 3];
+  is >> species >> id;
+  for (double& x : v) is >> x;
+  EXPECT_EQ(v[6], e.ax);
+  EXPECT_EQ(v[7], e.ay);
+  EXPECT_EQ(v[8], e.az);
+  const fs::path vtu = dir_ / "t.vtu";
+  write_vtu(g, vtu, VtuEncoding::Ascii, 0.0);
+  const std::string text = slurp(vtu);
+  EXPECT_NE(text.find("Name=\"semi_axes\" NumberOfComponents=\"3\" ComponentName0=\"a\" "
+                      "ComponentName1=\"c\" ComponentName2=\"b\""),
+            std::string::npos);
+  const auto els = parse_xml(text);
+  for (const auto& el : els) {
+    if (el.name != "DataArray" || el.attr.count("Name") == 0 ||
+        el.attr.at("Name") != "shape_tensor") {
+      continue;
+    }
+    const auto t = numbers(el.text);
+    ASSERT_EQ(t.size(), 9U);
+    Mat3 S;
+    for (int k = 0; k < 9; ++k) S(k / 3, k % 3) = t[static_cast<std::size_t>(k)];
+    const Eigen::SelfAdjointEigenSolver<Mat3> es(0.5 * (S + S.transpose()));
+    EXPECT_NEAR(es.eigenvalues()(0), e.az, 1e-6 * e.ax);  // Float32
+    EXPECT_NEAR(es.eigenvalues()(1), e.ay, 1e-6 * e.ax);
+    EXPECT_NEAR(es.eigenvalues()(2), e.ax, 1e-6 * e.ax);
+    // The body x axis (the longest) is the eigenvector of the largest eigenvalue.
+    EXPECT_NEAR(std::fabs(es.eigenvectors().col(2).dot(q * Vec3::UnitX())), 1.0, 1e-5);
+    return;
+  }
+  FAIL() << "no shape_tensor array";
+}
 
 TEST_F(IoTest, ExtendedXyzHeaderAndColumns) {
   const Grains g = random_grains(12, 5);

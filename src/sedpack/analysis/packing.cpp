@@ -31,14 +31,9 @@ bool is_sphere(const Spheroid& s) {
   return std::fabs(s.b - s.a) <= 1e-9 * std::fabs(s.b);
 }
 
-/// Grain i of g is triaxial (its semi-axis c differs from a: Grains::c).
-bool is_triaxial(const Grains& g, std::size_t i) {
-  return !g.c.empty() && g.c[i] != g.shape[i].a;
-}
-
 /// Half-height of grain i along z (its extent above and below its centre).
 double half_height(const Grains& g, std::size_t i, const Vec3& u) {
-  if (is_triaxial(g, i)) {
+  if (g.is_triaxial(i)) {
     return g.ellipsoid(i).support_distance(g.q[i].normalized().toRotationMatrix(), Vec3::UnitZ());
   }
   return g.shape[i].half_height(u);
@@ -46,7 +41,7 @@ double half_height(const Grains& g, std::size_t i, const Vec3& u) {
 
 /// Volume of grain i between the planes z_lo and z_hi.
 double slab_volume(const Grains& g, std::size_t i, const Vec3& u, double z_lo, double z_hi) {
-  if (is_triaxial(g, i)) {
+  if (g.is_triaxial(i)) {
     return g.ellipsoid(i).slab_volume(g.q[i].normalized().toRotationMatrix(), g.x[i].z(), z_lo,
                                       z_hi);
   }
@@ -125,7 +120,7 @@ AnalysisResult analyze_packing(const Grains& g, const ContactList& contacts, con
   for (std::size_t i = 0; i < n; ++i) {
     u[i] = long_axis(g.q[i]).normalized();
     H[i] = half_height(g, i, u[i]);
-    all_spheres = all_spheres && !is_triaxial(g, i) && is_sphere(g.shape[i]);
+    all_spheres = all_spheres && !g.is_triaxial(i) && is_sphere(g.shape[i]);
     n_mobile += g.fixed[i] == 0 ? 1 : 0;
   }
   r.n_particles = n_mobile;
@@ -192,7 +187,7 @@ AnalysisResult analyze_packing(const Grains& g, const ContactList& contacts, con
   const auto add_to = [&](Tally& t, std::size_t i) {
     ++t.n;
     t.contacts += ncontacts[i];
-    if (is_triaxial(g, i) || !is_sphere(g.shape[i])) {
+    if (g.is_triaxial(i) || !is_sphere(g.shape[i])) {
       const double c = u[i].z();
       ++t.n_axis;
       t.cos2 += c * c;
@@ -317,7 +312,7 @@ AnalysisResult analyze_packing(const Grains& g, const ContactList& contacts, con
       count_hist.resize(static_cast<std::size_t>(c) + 1, 0);
     }
     ++count_hist[static_cast<std::size_t>(c)];
-    if (is_triaxial(g, i) || !is_sphere(g.shape[i])) {
+    if (g.is_triaxial(i) || !is_sphere(g.shape[i])) {
       const double ac = std::fabs(u[i].z());
       const int kb = std::min(19, static_cast<int>(ac * 20.0));
       ++r.cos_theta.counts[static_cast<std::size_t>(kb)];
@@ -340,7 +335,7 @@ AnalysisResult analyze_packing(const Grains& g, const ContactList& contacts, con
     std::array<Tally, 3> axes;
     for (std::size_t i = 0; i < n; ++i) {
       const double z = g.x[i].z();
-      if (g.fixed[i] != 0 || !(z >= lo && z < hi) || !is_triaxial(g, i)) continue;
+      if (g.fixed[i] != 0 || !(z >= lo && z < hi) || !g.is_triaxial(i)) continue;
       const Mat3 R = g.q[i].normalized().toRotationMatrix();
       for (int c = 0; c < 3; ++c) {
         const Vec3 e = R.col(c);

@@ -110,7 +110,7 @@ StructureResult analyze_structure(const Grains& g, const ContactList& contacts,
   std::vector<double> diameters;
   for (std::size_t i = 0; i < n; ++i) {
     if (g.fixed[i] == 0) {
-      const bool triaxial = !g.c.empty() && g.c[i] != g.shape[i].a;
+      const bool triaxial = g.is_triaxial(i);
       diameters.push_back(
           2.0 * (triaxial ? g.ellipsoid(i).equivalent_radius() : g.shape[i].equivalent_radius()));
     }

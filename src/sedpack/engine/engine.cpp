@@ -12,7 +12,7 @@ TimeStepInfo auto_time_step(const Grains& g, const ContactParams& c, int steps_p
     if (g.fixed[k]) continue;
     double lever = g.shape[k].normal_lever();
     double inertia = g.inertia[k].x();
-    if (!g.c.empty() && g.c[k] != g.shape[k].a) {
+    if (g.is_triaxial(k)) {
       // A triaxial grain: the largest normal lever is that of its most eccentric principal
       // section, max - min of the semi-axes, about the smallest moment.
       const Ellipsoid e = g.ellipsoid(k);

@@ -88,8 +88,8 @@ Mat3 glyph_shape_tensor(const Spheroid& s, const Vec3& u) {
 }
 
 void write_vtu(const Grains& g, const std::filesystem::path& path, VtuEncoding enc, double time) {
-  require_spheroids(g, "the VTK writer");
   const std::size_t n = g.size();
+  const bool with_c = g.has_triaxial();
   std::vector<Array> point_data;
   {
     std::vector<std::int64_t> id(g.id.begin(), g.id.end());
@@ -99,7 +99,11 @@ void write_vtu(const Grains& g, const std::filesystem::path& path, VtuEncoding e
     const auto f = [](double v) { return static_cast<float>(v); };
     for (std::size_t i = 0; i < n; ++i) {
       const Vec3 u = long_axis(g.q[i]);
-      const Mat3 t = glyph_shape_tensor(g.shape[i], u);
+      // A triaxial grain's glyph tensor: R diag(a, c, b) R^T.
+      const Mat3 t = g.is_triaxial(i) ? Mat3(g.q[i].normalized().toRotationMatrix() *
+                                             g.ellipsoid(i).semi_axes().asDiagonal() *
+                                             g.q[i].normalized().toRotationMatrix().transpose())
+                                      : glyph_shape_tensor(g.shape[i], u);
       for (int k = 0; k < 3; ++k) {
         vel[3 * i + k] = f(g.v[i][k]);
         angvel[3 * i + k] = f(g.w[i][k]);
@@ -112,7 +116,7 @@ void write_vtu(const Grains& g, const std::filesystem::path& path, VtuEncoding e
       ori[4 * i + 2] = f(g.q[i].y());
       ori[4 * i + 3] = f(g.q[i].z());
       semi[3 * i + 0] = f(g.shape[i].a);
-      semi[3 * i + 1] = f(g.shape[i].a);
+      semi[3 * i + 1] = f(g.semi_axis_y(i));
       semi[3 * i + 2] = f(g.shape[i].b);
       cos_theta[i] = f(std::abs(u.z()));
     }
@@ -121,7 +125,9 @@ void write_vtu(const Grains& g, const std::filesystem::path& path, VtuEncoding e
     point_data.push_back({"velocity", 3, std::move(vel), {}});
     point_data.push_back({"angular_velocity", 3, std::move(angvel), {}});
     point_data.push_back({"orientation", 4, std::move(ori), {"w", "x", "y", "z"}});
-    point_data.push_back({"semi_axes", 3, std::move(semi), {"a", "a", "b"}});
+    point_data.push_back({"semi_axes", 3, std::move(semi),
+                          with_c ? std::vector<std::string>{"a", "c", "b"}
+                                 : std::vector<std::string>{"a", "a", "b"}});
     point_data.push_back({"long_axis", 3, std::move(axis), {}});
     point_data.push_back({"shape_tensor", 9, std::move(tensor), {}});
     point_data.push_back({"cos_theta", 1, std::move(cos_theta), {}});

@@ -45,7 +45,7 @@ std::vector<Vec3> long_axes(const Grains& g) {
 PairShapes::PairShapes(const Grains& g) {
   for (std::size_t k = 0; k < g.size(); ++k) {
     const Spheroid& s = g.shape[k];
-    if (!g.c.empty() && g.c[k] != s.a) {
+    if (g.is_triaxial(k)) {
       // A triaxial grain is bounded by its bounding sphere: no capsule, no slab, and turning
       // moves no point of the bound.
       const Ellipsoid e = g.ellipsoid(k);

@@ -29,9 +29,9 @@ struct Grains {
   std::vector<Spheroid> shape;
   /// Semi-axis along body y of every grain, or empty when every grain is a spheroid (c = a).
   /// Triaxial grains are stepped by the engine with EllipsoidShape (engine/shape_policy.hpp),
-  /// read and written by particles.csv and measured by the analysis; the layers that take
-  /// spheroids only (the spheroid engine, VTK/XYZ/LAMMPS outputs, renderer, checkpoints) refuse a
-  /// state that has them (require_spheroids).
+  /// read and written by particles.csv, measured by the analysis and drawn by the VTK and XYZ
+  /// writers; the layers that take spheroids only (the spheroid engine, the LAMMPS output, the
+  /// renderer, checkpoints) refuse a state that has them (require_spheroids).
   std::vector<double> c;
   std::vector<double> mass;         ///< [kg]
   std::vector<Vec3> inertia;        ///< body-frame principal moments [kg m^2]
@@ -42,10 +42,14 @@ struct Grains {
   /// True when some grain is not a spheroid (its c differs from its a).
   [[nodiscard]] bool has_triaxial() const {
     for (std::size_t k = 0; k < c.size(); ++k) {
-      if (c[k] != shape[k].a) return true;
+      if (is_triaxial(k)) return true;
     }
     return false;
   }
+  /// Grain k is triaxial: its c differs from its a.
+  [[nodiscard]] bool is_triaxial(std::size_t k) const { return !c.empty() && c[k] != shape[k].a; }
+  /// Grain k's semi-axis along body y (a for a spheroid).
+  [[nodiscard]] double semi_axis_y(std::size_t k) const { return c.empty() ? shape[k].a : c[k]; }
   /// Grain k's semi-axes along body x, y, z.
   [[nodiscard]] Ellipsoid ellipsoid(std::size_t k) const {
     return {shape[k].a, c.empty() ? shape[k].a : c[k], shape[k].b};
