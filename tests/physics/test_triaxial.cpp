@@ -7,9 +7,11 @@
 #include <cmath>
 #include <filesystem>
 #include <random>
+#include <sstream>
 
 #include "engine_fixture.hpp"
 #include "sedpack/analysis/packing.hpp"
+#include "sedpack/engine/archive.hpp"
 #include "sedpack/engine/shape_policy.hpp"
 #include "sedpack/io/lammps_data.hpp"
 
@@ -134,6 +136,37 @@ TEST(Triaxial, ACollisionOfTwoGrainsConservesMomentumAndAngularMomentum) {
   EXPECT_TRUE(eng.contact_network().empty());  // and came apart
   EXPECT_LT((p1 - p0).norm(), 1e-12 * p0.norm() + 1e-18);
   EXPECT_LT((l1 - l0).norm(), 1e-10 * l0.norm());
+}
+
+// The engine's archive (the checkpoint's engine part) holds a triaxial state: a copy restored
+// from it continues bit for bit.
+TEST(Triaxial, ContinuingFromAnArchivedStateIsBitForBitTheRun) {
+  Config c = isolated_config();
+  c.fluid.gravity = 9.81;
+  c.fluid.density = 1000.0;
+  c.fluid.viscosity = 0.1;
+  const Ellipsoid e = Ellipsoid::from_equivalent_radius(kRv, {1.0, 0.7, 0.5});
+  Grains g;
+  for (int k = 0; k < 6; ++k) {
+    g.add(k, e, c.particles.density, Vec3(0.01 + 1e-3 * k, 0.01, (1.2 + 2.1 * k) * e.ax),
+          Quat(Eigen::AngleAxisd(0.5 + k, Vec3(1.0, 0.3 * k, 0.2).normalized())), false);
+  }
+  const EngineSettings st = make_engine_settings(c, auto_dt(g, c));
+  TriaxialEngine a = make_triaxial_engine(c, g, st);
+  for (int k = 0; k < 60000; ++k) a.step();
+  ASSERT_FALSE(a.contact_network().empty());
+  std::stringstream buf;
+  ArchiveWriter w(buf);
+  a.archive(w);
+  TriaxialEngine b = make_triaxial_engine(c, g, st);
+  ArchiveReader r(buf);
+  b.archive(r);
+  ASSERT_EQ(b.grains().c, a.grains().c);
+  for (int k = 0; k < 5000; ++k) {
+    a.step();
+    b.step();
+  }
+  EXPECT_TRUE(state_bytes(a.grains()) == state_bytes(b.grains()));
 }
 
 TEST(Triaxial, EllipsoidShapeOnSpheroidsFollowsTheSpheroidEngine) {

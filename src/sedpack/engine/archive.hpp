@@ -146,6 +146,7 @@ void archive_grains(Ar& ar, G& g) {
   ar(g.inertia);
   ar(g.fixed);
   ar(g.id);
+  ar(g.c);  // empty unless some grain is triaxial
 }
 
 }  // namespace sedpack

@@ -258,7 +258,6 @@ class Engine {
   /// bit for bit.
   template <class Ar>
   void archive(Ar& ar) {
-    require_spheroids(g_, "a checkpoint");  // Grains::c is not in the archive format
     archive_grains(ar, g_);
     ar(time_);
     ar(steps_);
@@ -1247,16 +1246,17 @@ class Engine {
     const auto sized = [](const auto& v, std::size_t m) { return v.empty() || v.size() == m; };
     bool ok = g_.q.size() == n && g_.v.size() == n && g_.w.size() == n && g_.angmom.size() == n &&
               g_.force.size() == n && g_.torque.size() == n && g_.shape.size() == n &&
-              g_.mass.size() == n && g_.inertia.size() == n && g_.fixed.size() == n &&
-              g_.id.size() == n && floor_spring_.size() == n && f_ext_.size() == n &&
-              t_ext_.size() == n && u_fluid_.size() == n && beta_.size() == n &&
-              floor_active_.size() == n && sized(floor_fn_, n) && sized(floor_ft_, n) &&
-              asleep_.size() == n && rest_steps_.size() == n && still_.size() == n &&
-              free_.size() == n && macro_left_ >= 0 && macro_done_ >= 0 && sized(pair_force_, np) &&
-              sized(pair_torque_a_, np) && sized(pair_torque_b_, np) && pairs_.j.size() == np &&
-              pairs_.lambda.size() == np && pairs_.spring.size() == np && pairs_.gap.size() == np &&
-              sized(pair_active_, np) && sized(pair_fn_, np) && sized(pair_ft_, np) &&
-              sized(pair_overlap_, np) && (pairs_.x_ref.empty() || pairs_.x_ref.size() == n) &&
+              sized(g_.c, n) && g_.mass.size() == n && g_.inertia.size() == n &&
+              g_.fixed.size() == n && g_.id.size() == n && floor_spring_.size() == n &&
+              f_ext_.size() == n && t_ext_.size() == n && u_fluid_.size() == n &&
+              beta_.size() == n && floor_active_.size() == n && sized(floor_fn_, n) &&
+              sized(floor_ft_, n) && asleep_.size() == n && rest_steps_.size() == n &&
+              still_.size() == n && free_.size() == n && macro_left_ >= 0 && macro_done_ >= 0 &&
+              sized(pair_force_, np) && sized(pair_torque_a_, np) && sized(pair_torque_b_, np) &&
+              pairs_.j.size() == np && pairs_.lambda.size() == np && pairs_.spring.size() == np &&
+              pairs_.gap.size() == np && sized(pair_active_, np) && sized(pair_fn_, np) &&
+              sized(pair_ft_, np) && sized(pair_overlap_, np) &&
+              (pairs_.x_ref.empty() || pairs_.x_ref.size() == n) &&
               (pairs_.u_ref.empty() || pairs_.u_ref.size() == n) && n == inv_mass_.size();
     for (std::size_t p = 0; ok && p < np; ++p) {
       ok = pairs_.i[p] >= 0 && pairs_.i[p] < pairs_.j[p] &&
