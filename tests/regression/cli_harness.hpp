@@ -233,27 +233,37 @@ inline std::string run_section(long steps, int threads = 1) {
 /// history. Small random tilts (up to ~0.01 rad: they change the extents by ~1e-7 m, less than
 /// d) and velocities (up to 1 cm/s, spins up to 5 rad/s) break the lattice symmetry so that the
 /// grains do not all move alike. Returns the box width nx (2a - d).
-inline double lattice_csv(const fs::path& path, int nx, int nz, unsigned seed) {
+///
+/// With `c_over_a` other than 1 the grains are triaxial (column c = c_over_a a, the body-y
+/// semi-axis, written), ny rows of them 2c - d apart along y; the box stays nx (2a - d) wide, so
+/// choose ny (2c - d) within a few d of it.
+inline double lattice_csv(const fs::path& path, int nx, int nz, unsigned seed, int ny = 0,
+                          double c_over_a = 1.0) {
   const double rv = 0.002, alpha = 0.6, d = 1e-6;
   const double b = rv / std::cbrt(alpha), a = alpha * b;  // a b^2 = r_v^3
-  const double sx = 2.0 * a - d, sz = 2.0 * b - d;
+  const double c = c_over_a * a;
+  const bool triaxial = c_over_a != 1.0;
+  if (ny <= 0) ny = nx;
+  const double sx = 2.0 * a - d, sy = 2.0 * c - d, sz = 2.0 * b - d;
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::ostringstream os;
   os.precision(17);
-  os << "id,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,a,b,fixed\n";
+  os << "id,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,a,b," << (triaxial ? "c," : "") << "fixed\n";
   int id = 0;
   for (int k = 0; k < nz; ++k) {
-    for (int j = 0; j < nx; ++j) {
+    for (int j = 0; j < ny; ++j) {
       for (int i = 0; i < nx; ++i) {
         // q = (1, ex, ey, 0) / norm: a tilt of about 2 |e| about a horizontal axis
         const double ex = 0.005 * u(rng), ey = 0.005 * u(rng);
         const double inv = 1.0 / std::sqrt(1.0 + ex * ex + ey * ey);
-        os << id++ << ',' << (i + 0.5) * sx << ',' << (j + 0.5) * sx << ',' << b - d + k * sz << ','
+        os << id++ << ',' << (i + 0.5) * sx << ',' << (j + 0.5) * sy << ',' << b - d + k * sz << ','
            << inv << ',' << ex * inv << ',' << ey * inv << ",0";
-        for (int c = 0; c < 3; ++c) os << ',' << 0.01 * u(rng);
-        for (int c = 0; c < 3; ++c) os << ',' << 5.0 * u(rng);
-        os << ',' << a << ',' << b << ",0\n";
+        for (int m = 0; m < 3; ++m) os << ',' << 0.01 * u(rng);
+        for (int m = 0; m < 3; ++m) os << ',' << 5.0 * u(rng);
+        os << ',' << a << ',' << b << ',';
+        if (triaxial) os << c << ',';
+        os << "0\n";
       }
     }
   }

@@ -263,6 +263,43 @@ TEST(CliRun, OneAndTwoThreadsAgreeBitwise) {
   EXPECT_EQ(slurp(tmp / "t1" / "contacts.csv"), slurp(tmp / "t2" / "contacts.csv"));
 }
 
+// Triaxial grains through the command line (particles.initial with column c): the run steps them
+// with the triaxial engine (docs/PHYSICS.md, "Triaxial ellipsoids"), writes column c and
+// summary.json's per-axis order, resumes bit for bit, gives the same bits on 1 and 2 threads, and
+// `analyze` of its particles.csv reproduces its summary.
+TEST(CliRun, TriaxialRunResumesBitwiseIsThreadIndependentAndReanalyses) {
+  TempDir tmp;
+  // c = 1.5 a: 9 x 6 x 5 = 270 grains (the threads share the work from 256 on); the rows along y
+  // meet their periodic images 4 d deep instead of d.
+  const double width = lattice_csv(tmp / "tri.csv", 9, 5, 31, 6, 1.5);
+  const fs::path cfg = tmp / "tri.toml";
+  const long n = 600;
+  write_text(cfg, lattice_config(tmp / "tri.csv", width, 2 * n));
+  run_ok(tmp, cfg, tmp / "t1");
+  run_ok(tmp, cfg, tmp / "t2", {"run.threads=2"});
+  run_ok(tmp, cfg, tmp / "split", {"run.max_steps=" + std::to_string(n)});
+  const Outcome r = sedpack(tmp, {"run", "--resume", (tmp / "split").string(), "--quiet", "--set",
+                                  "run.max_steps=" + std::to_string(2 * n)});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_GT(series_max(tmp / "t1" / "series.csv", "contacts"), 500) << "too few contacts to test";
+  EXPECT_EQ(lines_of(tmp / "t1" / "particles.csv").at(0),
+            "id,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,a,b,c,fixed");
+  for (const char* f : {"particles.csv", "series.csv", "contacts.csv"}) {
+    EXPECT_EQ(slurp(tmp / "t1" / f), slurp(tmp / "t2" / f)) << f << ": 1 and 2 threads";
+    EXPECT_EQ(slurp(tmp / "t1" / f), slurp(tmp / "split" / f)) << f << ": resumed";
+  }
+  const auto run = read_json(tmp / "t1" / "summary.json");
+  ASSERT_TRUE(run.contains("body_axes"));
+  EXPECT_EQ(run["body_axes"].size(), 3U);
+  const Outcome a = sedpack(tmp, {"analyze", (tmp / "t1" / "particles.csv").string(), "--out",
+                                  (tmp / "again").string(), "--quiet"});
+  ASSERT_EQ(a.code, 0) << a.err;
+  const auto again = read_json(tmp / "again" / "summary.json");
+  for (const char* key : {"packing_fraction", "contact_number", "chi", "s2", "body_axes"}) {
+    EXPECT_EQ(run[key], again[key]) << key;
+  }
+}
+
 // `analyze` on a run's particles.csv reproduces the run's own summary exactly
 // (same state read back bit for bit, same contact finder, same analysis).
 TEST(CliRun, AnalyzeReproducesTheRunSummaryExactly) {

@@ -42,6 +42,11 @@ void expect_identical(const Config& x, const Config& y) {
   EXPECT_EQ(x.particles.count, y.particles.count);
   EXPECT_BITS(x.particles.equivalent_radius, y.particles.equivalent_radius);
   EXPECT_BITS(x.particles.aspect_ratio, y.particles.aspect_ratio);
+  EXPECT_EQ(x.particles.shape, y.particles.shape);
+  ASSERT_EQ(x.particles.axis_ratios.size(), y.particles.axis_ratios.size());
+  for (std::size_t k = 0; k < x.particles.axis_ratios.size(); ++k) {
+    EXPECT_BITS(x.particles.axis_ratios[k], y.particles.axis_ratios[k]);
+  }
   EXPECT_BITS(x.particles.density, y.particles.density);
   EXPECT_EQ(x.particles.initial, y.particles.initial);
   EXPECT_EQ(x.particles.size_distribution, y.particles.size_distribution);
@@ -447,6 +452,52 @@ TEST(Config, TomlRoundTripIsExact) {
   expect_identical(parse_config(config_to_toml(Config{}), "d.toml", {}), Config{});
 }
 
+// particles.shape and particles.axis_ratios (docs/CONFIG.md, "Triaxial ellipsoids"): the ratios
+// belong to "ellipsoid", which needs three of them within a factor 5 and takes neither a mixture,
+// nor the Stokes model, nor long steps; an ellipsoid config echoes and reads back exactly.
+TEST(Config, ShapeKeysAreCheckedTogether) {
+  const std::string p = "[particles]\n";
+  const std::string tri = p + "shape = \"ellipsoid\"\n";
+  EXPECT_EQ(error_of(tri + "axis_ratios = [0.8, 1.0, 1.25]\n"), "");
+  EXPECT_EQ(error_of(p + "axis_ratios = [0.8, 1.0, 1.25]\n"),
+            "t.toml: particles.axis_ratios has no effect with particles.shape = \"spheroid\" (it "
+            "is for \"ellipsoid\"; a spheroid's shape is particles.aspect_ratio)");
+  EXPECT_EQ(error_of(tri),
+            "t.toml: particles.shape = \"ellipsoid\" needs particles.axis_ratios = [x, y, z], "
+            "three numbers (got 0)");
+  EXPECT_NE(error_of(tri + "axis_ratios = [1.0, 2.0]\n").find("three numbers (got 2)"),
+            std::string::npos);
+  EXPECT_EQ(error_of(tri + "axis_ratios = [1.0, 0.0, 2.0]\n"),
+            "t.toml:3: particles.axis_ratios[1] = 0 is out of range (0, inf)");
+  EXPECT_NE(error_of(tri + "axis_ratios = [0.5, 1.0, 2.6]\n")
+                .find("the largest is 5.2 times the smallest, at most 5 allowed"),
+            std::string::npos);
+  EXPECT_EQ(error_of(tri + "axis_ratios = [0.5, 1.0, 2.5]\n"), "");
+  EXPECT_NE(error_of(tri + "axis_ratios = [0.8, 1.0, 1.25]\nmixture_fraction = 0.5\n")
+                .find("particles.mixture_fraction > 0 is for spheroids"),
+            std::string::npos);
+  EXPECT_NE(error_of(tri + "axis_ratios = [0.8, 1.0, 1.25]\n[fluid]\nmodel = \"stokes\"\n")
+                .find("needs fluid.model = \"quiescent\""),
+            std::string::npos);
+  EXPECT_NE(error_of(tri + "axis_ratios = [0.8, 1.0, 1.25]\n[run]\nmultirate = true\n")
+                .find("run.multirate = true is for spheroids"),
+            std::string::npos);
+  EXPECT_EQ(error_of(p + "shape = \"triaxial\"\n"),
+            "t.toml:2: particles.shape = \"triaxial\" is not allowed; it must be one of "
+            "\"spheroid\" | \"ellipsoid\"");
+  // The longest semi-axis sets the periodic width: 4 a_max = 4 r_v 2 / cbrt(0.5 * 2) = 0.016 m.
+  EXPECT_NE(error_of("[domain]\nwidth = 0.015\n" + tri + "axis_ratios = [0.5, 1.0, 2.0]\n")
+                .find("it must be at least 2 * (2 * a_max) = 0.016 m"),
+            std::string::npos);
+  Config c;
+  c.particles.shape = GrainShape::Ellipsoid;
+  c.particles.axis_ratios = {1.0 / 3.0, 0.5, std::nextafter(1.0, 2.0)};
+  const std::string text = config_to_toml(c);
+  const Config back = parse_config(text, "e.toml", {});
+  expect_identical(back, c);
+  EXPECT_EQ(config_to_toml(back), text);
+}
+
 // The size-distribution keys are checked together, each message naming the keys at fault.
 TEST(Config, SizeDistributionKeysAreCheckedTogether) {
   const std::string p = "[particles]\n";
@@ -657,6 +708,8 @@ TEST(Config, EachKeyTableRowReadsAndWritesItsOwnMember) {
   const std::map<std::string, std::string> changed = {
       {"domain.base", "\"floor\""},
       {"particles.initial", "\"random\""},
+      {"particles.shape", "\"ellipsoid\""},
+      {"particles.axis_ratios", "[1.0, 2.0, 3.0]"},
       {"particles.size_distribution", "\"lognormal\""},
       {"particles.sizes", "[1.0]"},
       {"particles.size_fractions", "[1.0]"},

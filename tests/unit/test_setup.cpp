@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "sedpack/contact/perram_wertheim.hpp"
+#include "sedpack/contact/perram_wertheim_3x3.hpp"
 #include "sedpack/setup/initial_state.hpp"
 #include "sedpack/setup/size_distribution.hpp"
 
@@ -25,7 +26,107 @@ bool any_overlap(const Grains& g, const PeriodicXY& box) {
   return false;
 }
 
+// Every pair, no bounding-sphere shortcut: the exact 3x3 contact function decides. The
+// reference for the placer, whose cell grid and bounding spheres reject most pairs unsolved.
+std::int64_t overlaps_brute_force(const Grains& g, const PeriodicXY& box) {
+  std::int64_t n = 0;
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    const OrientedEllipsoid A(g.ellipsoid(i), g.x[i], g.q[i].toRotationMatrix());
+    for (std::size_t j = i + 1; j < g.size(); ++j) {
+      const Vec3 d = box.minimum_image(g.x[j] - g.x[i]);
+      const OrientedEllipsoid B(g.ellipsoid(j), g.x[i] + d, g.q[j].toRotationMatrix());
+      n += perram_wertheim_3x3(A, B).touching ? 1 : 0;
+    }
+  }
+  return n;
+}
+
 }  // namespace
+
+// particles.shape = "ellipsoid": the base layer and the fill are triaxial grains of the axis
+// ratios at the equivalent volume, none overlapping another by the exact contact function over
+// all pairs, the base layer closed to an upright probe, the fill inside its column, and the state
+// reproducible from the seed.
+TEST(RandomFill, TriaxialFillHasItsShapeAndNoOverlapByBruteForce) {
+  Config c;
+  c.domain.width = 0.03;
+  c.domain.height = 0.1;
+  c.particles.count = 200;
+  c.particles.shape = GrainShape::Ellipsoid;
+  c.particles.axis_ratios = {0.5, 1.0, 2.0};  // ax : ay : az = 1 : 2 : 4
+  const Grains g = make_initial_state(c);
+  EXPECT_EQ(g.x, make_initial_state(c).x);
+  const PeriodicXY box{0.03, 0.03};
+  EXPECT_EQ(overlaps_brute_force(g, box), 0);
+  const double rv = c.particles.equivalent_radius;
+  std::int64_t mobile = 0, fixed = 0;
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const Ellipsoid e = g.ellipsoid(k);
+    EXPECT_TRUE(g.is_triaxial(k));
+    EXPECT_NEAR(e.ax, 0.5 * rv, 1e-15);
+    EXPECT_NEAR(e.ay, rv, 1e-15);
+    EXPECT_NEAR(e.az, 2.0 * rv, 1e-15);
+    EXPECT_NEAR(g.mass[k], 2700.0 * 4.0 / 3.0 * kPi * rv * rv * rv, 1e-12 * g.mass[k]);
+    const double h = e.half_height(g.q[k].toRotationMatrix());
+    if (g.fixed[k]) {
+      ++fixed;
+      EXPECT_EQ(mobile, 0) << "the base layer comes first";
+      EXPECT_GE(g.x[k].z() - h, -1e-15);
+      EXPECT_LE(g.x[k].z() - h, 2.0 * e.ax + 1e-15);  // hole-filling grains up to 2 a_min
+    } else {
+      ++mobile;
+      EXPECT_LE(g.x[k].z() + 2.0 * rv, c.domain.height + 1e-12);  // top: the bounding sphere
+    }
+  }
+  EXPECT_EQ(mobile, 200);
+  EXPECT_GT(fixed, 20);
+  // No way through to the floor: the grain standing on the floor with its longest axis upright
+  // (its thinnest section, a_min by a_mid, horizontal), at any of 8 turns about the vertical,
+  // overlaps some base grain wherever it is put.
+  Grains base;
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    if (g.fixed[k]) base.add(g.id[k], g.ellipsoid(k), 2700.0, g.x[k], g.q[k], true);
+  }
+  SequentialPlacer probe(base, box, 2.0 * rv);
+  const Ellipsoid grain = g.ellipsoid(0);
+  const int n = 120;
+  int open = 0;
+  for (int ix = 0; ix < n; ++ix) {
+    for (int iy = 0; iy < n; ++iy) {
+      const Vec3 p((ix + 0.37) * box.lx / n, (iy + 0.61) * box.ly / n, grain.az);
+      for (int t = 0; t < 8; ++t) {
+        const Quat turn(Eigen::AngleAxisd(t * kPi / 8.0, Vec3::UnitZ()));
+        open += probe.fits(grain, p, turn) ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_EQ(open, 0);
+}
+
+// A triaxial lognormal fill: each grain keeps the axis proportions at its own equivalent radius.
+TEST(RandomFill, TriaxialSizeDistributionScalesEveryAxis) {
+  Config c;
+  c.domain.width = 0.03;
+  c.domain.height = 0.1;
+  c.domain.base = BaseKind::Floor;
+  c.particles.count = 100;
+  c.particles.shape = GrainShape::Ellipsoid;
+  c.particles.axis_ratios = {0.8, 1.0, 1.25};
+  c.particles.size_distribution = SizeDistribution::Lognormal;
+  c.particles.size_spread = 0.2;
+  const Grains g = make_initial_state(c);
+  ASSERT_EQ(g.size(), 100U);
+  EXPECT_EQ(overlaps_brute_force(g, PeriodicXY{0.03, 0.03}), 0);
+  double lo = 1e9, hi = 0.0;
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const Ellipsoid e = g.ellipsoid(k);
+    EXPECT_NEAR(e.ay / e.ax, 1.25, 1e-12);
+    EXPECT_NEAR(e.az / e.ax, 1.5625, 1e-12);
+    lo = std::min(lo, e.equivalent_radius());
+    hi = std::max(hi, e.equivalent_radius());
+  }
+  EXPECT_GT(hi / lo, 1.3);  // sizes do vary (sigma 0.2 over 100 grains)
+}
 
 class BaseLayer : public ::testing::TestWithParam<double> {};
 

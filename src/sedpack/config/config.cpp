@@ -9,6 +9,7 @@
 #include "sedpack/config/config.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -26,6 +27,7 @@
 #include "sedpack/config/key_table.hpp"
 #include "sedpack/config/toml_values.hpp"
 #include "sedpack/fluid/stokes.hpp"
+#include "sedpack/geometry/ellipsoid.hpp"
 #include "sedpack/geometry/spheroid.hpp"
 #include "sedpack/setup/size_distribution.hpp"
 
@@ -38,6 +40,7 @@ using namespace config_detail;
 // Plausibility bounds (plausibility_check; docs/CONFIG.md).
 constexpr double kMinEquivalentRadius = 1e-6;  // [m]
 constexpr double kMaxDiameters = 1e4;          // box sides in grain diameters
+constexpr double kMaxAxisRatioSpread = 5.0;    // particles.axis_ratios: largest / smallest
 constexpr double kMaxProfileBinsOverColumn = 1e6;
 
 constexpr std::array<std::string_view, 7> kSections = {"domain", "particles", "contact", "fluid",
@@ -225,7 +228,48 @@ Override parse_override(const std::string& key_equals_value) {
 
 // Unit slips and values that pass their key's range but make no sense together (docs/CONFIG.md,
 // "Plausibility checks"). Each refusal says which keys disagree and by how much.
-void plausibility_check(const Config& c, const Spheroid& shape, const Site& site) {
+// The largest grain of the fill as the checks below name it: its longest and shortest semi-axes
+// with their symbols, its volume, and how the longest follows from r_v.
+struct LargestGrain {
+  double bounding = 0.0;   ///< [m] longest semi-axis
+  double inscribed = 0.0;  ///< [m] shortest semi-axis
+  double volume = 0.0;     ///< [m^3]
+  const char* long_name = "b";
+  const char* minor_name = "a";
+  std::string formula;    ///< the longest semi-axis over r_v, as text
+  std::string shape_key;  ///< "particles.aspect_ratio = 0.6" or "particles.axis_ratios = [...]"
+};
+
+LargestGrain largest_grain_of(const ParticleParams& p) {
+  LargestGrain out;
+  // r_v, or the largest factor times r_v for a size distribution (its largest grain).
+  const double f_max = size_range(p).hi;
+  const std::string scale = f_max == 1.0 ? "" : fmt::format("{} * ", f_max);
+  if (p.shape == GrainShape::Ellipsoid) {
+    const Ellipsoid e = fill_ellipsoid(p, f_max);
+    out.bounding = e.bounding_radius();
+    out.inscribed = e.inscribed_radius();
+    out.volume = e.volume();
+    out.long_name = "a_max";
+    out.minor_name = "a_min";
+    out.formula = scale + "max(axis_ratios) / cbrt(x y z)";
+    out.shape_key = fmt::format("particles.axis_ratios = [{}]", fmt::join(p.axis_ratios, ", "));
+    return out;
+  }
+  // The long semi-axis: b = r_v alpha^(-2/3) for a prolate grain, a = r_v alpha^(1/3) for an
+  // oblate one.
+  const Spheroid shape = largest_grain(p);
+  out.bounding = shape.bounding_radius();
+  out.inscribed = shape.inscribed_radius();
+  out.volume = shape.volume();
+  out.long_name = shape.is_oblate() ? "a" : "b";
+  out.minor_name = shape.is_oblate() ? "b" : "a";
+  out.formula = scale + (shape.is_oblate() ? "alpha^(1/3)" : "alpha^(-2/3)");
+  out.shape_key = fmt::format("particles.aspect_ratio = {}", p.aspect_ratio);
+  return out;
+}
+
+void plausibility_check(const Config& c, const LargestGrain& shape, const Site& site) {
   const double rv = c.particles.equivalent_radius;
   const double d = 2.0 * rv;
   // Grains below a micrometre are outside the model (Brownian motion and surface forces, which
@@ -253,7 +297,7 @@ void plausibility_check(const Config& c, const Spheroid& shape, const Site& site
   // area / (pi r^2), r the smallest semi-axis (every prolate grain upright, every oblate one on
   // its edge: an upper bound).
   if (random && c.domain.base == BaseKind::RandomLayer) {
-    const double n_base = area / (kPi * shape.inscribed_radius() * shape.inscribed_radius());
+    const double n_base = area / (kPi * shape.inscribed * shape.inscribed);
     const double limit = std::max(100.0 * static_cast<double>(c.particles.count), 1e5);
     if (n_base > limit) {
       fail(site, fmt::format("domain.width = {} m needs a base layer of up to {:.3g} fixed grains "
@@ -267,7 +311,7 @@ void plausibility_check(const Config& c, const Spheroid& shape, const Site& site
   // a viscous fluid) is v sqrt(m* / k_n), m* = m / 2; above the minor semi-axis a the grains
   // pass through each other. And a grain resting under its own buoyant weight alone should not
   // sink more than 5 % of a into its support.
-  const double m = c.particles.density * shape.volume();
+  const double m = c.particles.density * shape.volume;
   const double g_eff = c.fluid.gravity * std::abs(1.0 - c.fluid.density / c.particles.density);
   const double k = c.contact.normal_stiffness;
   double v = std::sqrt(2.0 * g_eff * column);
@@ -276,8 +320,8 @@ void plausibility_check(const Config& c, const Spheroid& shape, const Site& site
                         (18.0 * c.fluid.viscosity));
   }
   const double impact = v * std::sqrt(0.5 * m / k);
-  const double minor = shape.inscribed_radius();
-  const char* minor_name = shape.is_oblate() ? "b" : "a";
+  const double minor = shape.inscribed;
+  const char* minor_name = shape.minor_name;
   if (impact > minor) {
     fail(site, fmt::format("grains would meet at up to {:.3g} m/s (fluid.gravity = {} m/s^2 over "
                            "the {} m column) and overlap by {:.3g} m, more than their minor "
@@ -358,28 +402,64 @@ void check_size_distribution(const ParticleParams& p, const Site& site) {
   }
 }
 
+// particles.shape and particles.axis_ratios (docs/CONFIG.md, "Triaxial ellipsoids"): the ratios
+// belong to "ellipsoid" alone, and triaxial grains run with what their engine supports.
+void check_grain_shape(const Config& c, const Site& site) {
+  const ParticleParams& p = c.particles;
+  if (p.shape == GrainShape::Spheroid) {
+    if (!p.axis_ratios.empty()) {
+      fail(site,
+           "particles.axis_ratios has no effect with particles.shape = \"spheroid\" (it is "
+           "for \"ellipsoid\"; a spheroid's shape is particles.aspect_ratio)");
+    }
+    return;
+  }
+  if (p.axis_ratios.size() != 3) {
+    fail(site, fmt::format("particles.shape = \"ellipsoid\" needs particles.axis_ratios = [x, y, "
+                           "z], three numbers (got {})",
+                           p.axis_ratios.size()));
+  }
+  const auto [lo, hi] = std::minmax_element(p.axis_ratios.begin(), p.axis_ratios.end());
+  if (*hi > kMaxAxisRatioSpread * *lo) {
+    fail(site, fmt::format("particles.axis_ratios = [{}]: the largest is {:.4g} times the "
+                           "smallest, at most {:g} allowed (the range over which the contact "
+                           "solver is tested, as for particles.aspect_ratio)",
+                           fmt::join(p.axis_ratios, ", "), *hi / *lo, kMaxAxisRatioSpread));
+  }
+  if (p.mixture_fraction > 0.0) {
+    fail(site,
+         "particles.mixture_fraction > 0 is for spheroids: with particles.shape = "
+         "\"ellipsoid\" every grain has the shape of particles.axis_ratios");
+  }
+  if (c.fluid.model != FluidModel::Quiescent) {
+    fail(site,
+         "particles.shape = \"ellipsoid\" needs fluid.model = \"quiescent\" (the Stokes "
+         "model's solid volumes are the spheroids')");
+  }
+  if (c.run.multirate) {
+    fail(site,
+         "run.multirate = true is for spheroids: with particles.shape = \"ellipsoid\" leave "
+         "it false (long steps are not validated for triaxial grains)");
+  }
+}
+
 void cross_check(const Config& c, const Site& site) {
   check_size_distribution(c.particles, site);
+  check_grain_shape(c, site);
   // The largest grain the fill can hold (the reference grain when monodisperse): it sets the
   // periodic width, the fill height and the contact plausibility checks below.
-  const Spheroid shape = largest_grain(c.particles);
-  // The long semi-axis: b = r_v alpha^(-2/3) for a prolate grain, a = r_v alpha^(1/3) for an
-  // oblate one.
-  const double b = shape.bounding_radius();
-  const char* b_name = shape.is_oblate() ? "a" : "b";
-  // r_v, or the largest factor times r_v for a size distribution (its largest grain).
-  const double f_max = size_range(c.particles).hi;
-  const std::string b_formula = fmt::format("{}{}", f_max == 1.0 ? "" : fmt::format("{} * ", f_max),
-                                            shape.is_oblate() ? "alpha^(1/3)" : "alpha^(-2/3)");
+  const LargestGrain shape = largest_grain_of(c.particles);
+  const double b = shape.bounding;
+  const char* b_name = shape.long_name;
+  const std::string& b_formula = shape.formula;
   // With periodic x and y a grain of long semi-axis b reaches 2b across; two copies of one grain
   // a width w apart cannot touch when w >= 2 * (2b). The neighbour search also assumes it.
   if (c.domain.width < 4.0 * b) {
     fail(site, fmt::format("domain.width = {} is too small: it must be at least 2 * (2 * {}) = {} "
                            "m so that a grain cannot touch its own periodic image ({} = r_v * "
-                           "{} = {} m for particles.equivalent_radius = {} and "
-                           "particles.aspect_ratio = {})",
+                           "{} = {} m for particles.equivalent_radius = {} and {})",
                            c.domain.width, b_name, 4.0 * b, b_name, b_formula, b,
-                           c.particles.equivalent_radius, c.particles.aspect_ratio));
+                           c.particles.equivalent_radius, shape.shape_key));
   }
   if (c.fluid.model == FluidModel::Stokes) {
     if (!(c.fluid.density > 0.0) || !(c.fluid.viscosity > 0.0)) {

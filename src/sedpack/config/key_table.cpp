@@ -241,6 +241,19 @@ std::vector<KeySpec> build_table() {
       "α = a/b of the spheroid, b along its symmetry axis: < 1 prolate, 1 sphere, > 1 oblate "
       "(docs/PHYSICS.md section 1)",
       "sedpack choice inside the paper's range 0.3 … 1.0; oblate grains beyond the paper"));
+  t.push_back(choice<&C::particles, &P::shape>(
+      "particles.shape",
+      "`\"spheroid\"`: every grain a spheroid of aspect ratio `particles.aspect_ratio`; "
+      "`\"ellipsoid\"`: every grain (base layer too) a triaxial ellipsoid with semi-axes in the "
+      "proportions `particles.axis_ratios` (docs/PHYSICS.md, \"Triaxial ellipsoids\"; see "
+      "\"Triaxial ellipsoids\" below)",
+      "sedpack choice (the paper's grains are spheroids)"));
+  t.push_back(number_list<&C::particles, &P::axis_ratios>(
+      "particles.axis_ratios", kPositive,
+      "`\"ellipsoid\"` only: three numbers [x, y, z], the semi-axes along body x, y and z in "
+      "these proportions, scaled to the equivalent radius (a_x a_y a_z = r_v³); the largest at "
+      "most 5 times the smallest; must be empty for `\"spheroid\"`",
+      "sedpack choice"));
   t.push_back(number<&C::particles, &P::density>("particles.density", "kg/m³", kPositive,
                                                  "grain density", "paper (D = 2.7·10³ kg/m³)"));
   t.push_back(special(

@@ -84,6 +84,12 @@ struct Choices<SizeDistribution> {
        {"discrete", SizeDistribution::Discrete}}};
 };
 
+template <>
+struct Choices<GrainShape> {
+  static constexpr std::array<std::pair<std::string_view, GrainShape>, 2> list{
+      {{"spheroid", GrainShape::Spheroid}, {"ellipsoid", GrainShape::Ellipsoid}}};
+};
+
 /// The TOML string of an enum value ("stokes").
 template <class E>
 std::string_view choice_name(E value) {

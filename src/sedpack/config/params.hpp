@@ -17,6 +17,7 @@ enum class DragArea { Projected, Equivalent };
 enum class FluidTop { Lid, Open };
 enum class Voidage { None, DiFelice };
 enum class SizeDistribution { Monodisperse, Lognormal, Uniform, Discrete };
+enum class GrainShape { Spheroid, Ellipsoid };
 
 struct DomainParams {
   double width = 0.1;   ///< [m] periodic width and depth of the box (x and y)  `domain.width`
@@ -28,7 +29,12 @@ struct ParticleParams {
   std::int64_t count = 9000;  ///< number of mobile grains            `particles.count`
   double equivalent_radius =
       2e-3;  ///< [m] radius of the equal-volume sphere `particles.equivalent_radius`
-  double aspect_ratio = 0.6;       ///< a/b in (0, 5]                       `particles.aspect_ratio`
+  double aspect_ratio = 0.6;  ///< a/b in (0, 5]                       `particles.aspect_ratio`
+  /// `particles.shape`: "spheroid" (particles.aspect_ratio) or "ellipsoid" (particles.axis_ratios).
+  GrainShape shape = GrainShape::Spheroid;
+  /// [-] `particles.axis_ratios`: "ellipsoid" only, the semi-axes along body x, y, z in these
+  /// proportions, scaled to the equivalent radius (ax ay az = r_v^3). Empty for "spheroid".
+  std::vector<double> axis_ratios;
   double density = 2700.0;         ///< [kg/m^3]                            `particles.density`
   std::string initial = "random";  ///< "random" or a CSV path             `particles.initial`
   /// `particles.size_distribution`: equivalent radii of a random fill, equivalent_radius times a

@@ -47,6 +47,27 @@ QuiescentEngine make_quiescent_engine(const Config& cfg, Grains g, double dt) {
                          QuiescentFluid(cfg.fluid.density, s.gravity));
 }
 
+void require_triaxial_support(const Config& cfg) {
+  if (cfg.fluid.model != FluidModel::Quiescent) {
+    throw ConfigError(
+        "triaxial grains (particles.shape = \"ellipsoid\", or a particles.initial file with "
+        "column c) need fluid.model = \"quiescent\" (the Stokes model's solid volumes are the "
+        "spheroids')");
+  }
+  if (cfg.run.multirate) {
+    throw ConfigError(
+        "run.multirate = true is for spheroids: triaxial grains (particles.shape = "
+        "\"ellipsoid\", or a particles.initial file with column c) run without long steps");
+  }
+}
+
+EllipsoidEngine make_ellipsoid_engine(const Config& cfg, Grains g, double dt) {
+  require_triaxial_support(cfg);
+  const EngineSettings s = make_engine_settings(cfg, dt);
+  return EllipsoidEngine(std::move(g), s, make_contact_law(cfg),
+                         QuiescentFluid(cfg.fluid.density, s.gravity));
+}
+
 StokesEngine make_stokes_engine(const Config& cfg, Grains g, double dt) {
   if (cfg.fluid.model != FluidModel::Stokes) {
     throw ConfigError("make_stokes_engine: fluid.model is not \"stokes\"");

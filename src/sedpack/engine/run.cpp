@@ -258,7 +258,7 @@ void read_checkpoint_engine(E& e, ArchiveReader& ar, const std::string& name) {
   }
 }
 
-/// The run loop, for any engine instantiation (QuiescentEngine, StokesEngine).
+/// The run loop, for any engine instantiation (QuiescentEngine, StokesEngine, EllipsoidEngine).
 template <class E>
 class Driver {
  public:
@@ -628,6 +628,7 @@ RunResult run_simulation(const Config& cfg, const RunOptions& options) {
   // The initial state first: a malformed particles.initial CSV or a column too small for the
   // grains is an input error, and a rejected run must leave no output folder behind.
   Grains g = make_initial_state(cfg);
+  if (g.has_triaxial()) require_triaxial_support(cfg);
   {
     const TimeStepInfo ts = auto_time_step(g, cfg.contact, cfg.run.steps_per_collision);
     check_frame_count(cfg, cfg.run.time_step > 0 ? cfg.run.time_step : ts.dt, log);
@@ -657,6 +658,11 @@ RunResult run_simulation(const Config& cfg, const RunOptions& options) {
         "output in {}",
         g.size(), std::count(g.fixed.begin(), g.fixed.end(), 1), ds.dt, ds.contact_time,
         omp_get_max_threads(), options.out_dir.string()));
+  }
+  if (g.has_triaxial()) {
+    Driver<EllipsoidEngine> d(cfg, make_ellipsoid_engine(cfg, std::move(g), ds.dt), ds, options,
+                              false);
+    return d.run();
   }
   if (cfg.fluid.model == FluidModel::Stokes) {
     Driver<StokesEngine> d(cfg, make_stokes_engine(cfg, std::move(g), ds.dt), ds, options, false);
@@ -752,6 +758,8 @@ template <class E>
 E make_engine_for(const Config& cfg, Grains g, double dt) {
   if constexpr (std::is_same_v<E, StokesEngine>) {
     return make_stokes_engine(cfg, std::move(g), dt);
+  } else if constexpr (std::is_same_v<E, EllipsoidEngine>) {
+    return make_ellipsoid_engine(cfg, std::move(g), dt);
   } else {
     return make_quiescent_engine(cfg, std::move(g), dt);
   }
@@ -809,6 +817,9 @@ RunResult resume_simulation(const fs::path& dir, const std::vector<std::string>&
     Driver<decltype(e)> d(cfg, std::move(e), head.ds, options, true);
     return d.run();
   };
+  if (head.grains.has_triaxial()) {
+    return go(make_ellipsoid_engine(cfg, std::move(head.grains), head.ds.dt));
+  }
   if (cfg.fluid.model == FluidModel::Stokes) {
     return go(make_stokes_engine(cfg, std::move(head.grains), head.ds.dt));
   }
@@ -831,7 +842,9 @@ void check_checkpoint(std::string_view bytes, const std::string& name, bool veri
     }();
     read_checkpoint_engine(e, ar, name);
   };
-  if (head.cfg.fluid.model == FluidModel::Stokes) {
+  if (head.grains.has_triaxial()) {
+    load(static_cast<EllipsoidEngine*>(nullptr));
+  } else if (head.cfg.fluid.model == FluidModel::Stokes) {
     load(static_cast<StokesEngine*>(nullptr));
   } else {
     load(static_cast<QuiescentEngine*>(nullptr));

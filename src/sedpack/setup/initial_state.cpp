@@ -11,6 +11,7 @@
 
 #include "sedpack/analysis/packing.hpp"
 #include "sedpack/contact/perram_wertheim.hpp"
+#include "sedpack/contact/perram_wertheim_3x3.hpp"
 #include "sedpack/io/lammps_data.hpp"
 #include "sedpack/io/particles_csv.hpp"
 #include "sedpack/setup/size_distribution.hpp"
@@ -19,7 +20,7 @@ namespace sedpack {
 
 SequentialPlacer::SequentialPlacer(Grains& g, const PeriodicXY& box, double max_radius,
                                    double z_top, std::size_t expected_grains)
-    : g_(g), box_(box) {
+    : g_(g), triaxial_(g.has_triaxial()), box_(box) {
   // Cells of side 2 max_radius from just below the floor to z_top; at most about four per grain
   // (the expected ones, those already placed, and a saturated base layer's worth).
   const double r = max_radius;
@@ -42,7 +43,36 @@ bool SequentialPlacer::try_add(std::int64_t id, const Spheroid& shape, double de
   return true;
 }
 
+bool SequentialPlacer::try_add(std::int64_t id, const Ellipsoid& shape, double density,
+                               const Vec3& pos, const Quat& ori, bool fixed) {
+  if (!fits(shape, pos, ori)) return false;
+  g_.add(id, shape, density, box_.wrap(pos), ori, fixed);
+  triaxial_ = triaxial_ || g_.is_triaxial(g_.size() - 1);
+  insert(g_.size() - 1);
+  return true;
+}
+
+bool SequentialPlacer::fits(const Ellipsoid& shape, const Vec3& pos, const Quat& ori) const {
+  const Vec3 p = box_.wrap(pos);
+  const OrientedEllipsoid A(shape, p, ori.toRotationMatrix());
+  std::array<std::int32_t, 27> cells;
+  const int nc = grid_.neighbour_cells(p, cells);
+  for (int m = 0; m < nc; ++m) {
+    for (const std::int64_t o : buckets_[static_cast<std::size_t>(cells[m])]) {
+      const auto k = static_cast<std::size_t>(o);
+      const Vec3 d = box_.minimum_image(g_.x[k] - p);
+      const Ellipsoid other = g_.ellipsoid(k);
+      const double rr = shape.bounding_radius() + other.bounding_radius();
+      if (d.squaredNorm() >= rr * rr) continue;
+      const OrientedEllipsoid B(other, p + d, g_.q[k].toRotationMatrix());
+      if (perram_wertheim_3x3(A, B).touching) return false;
+    }
+  }
+  return true;
+}
+
 bool SequentialPlacer::fits(const Spheroid& shape, const Vec3& pos, const Quat& ori) const {
+  if (triaxial_) return fits(Ellipsoid{shape.a, shape.a, shape.b}, pos, ori);
   const Vec3 p = box_.wrap(pos);
   const OrientedSpheroid A(shape, p, long_axis(ori));
   std::array<std::int32_t, 27> cells;
@@ -59,19 +89,50 @@ bool SequentialPlacer::fits(const Spheroid& shape, const Vec3& pos, const Quat& 
   return true;
 }
 
-BaseLayerInfo add_base_layer(Grains& g, SequentialPlacer& placer, const Spheroid& shape,
-                             double density, const PeriodicXY& box, Rng& rng,
-                             int saturation_failures) {
+namespace {
+
+// What the base layer and the fill ask of a grain shape, for a spheroid (symmetry axis body z)
+// and a triaxial ellipsoid (body axes the columns of q's rotation).
+double half_height_of(const Spheroid& s, const Quat& q) {
+  return s.half_height(long_axis(q));
+}
+double half_height_of(const Ellipsoid& e, const Quat& q) {
+  return e.half_height(q.toRotationMatrix());
+}
+double footprint_of(const Spheroid& s, const Quat& q) {
+  return s.projected_area(long_axis(q), Vec3::UnitZ());
+}
+double footprint_of(const Ellipsoid& e, const Quat& q) {
+  return e.projected_area(q.toRotationMatrix(), Vec3::UnitZ());
+}
+/// The layer's height unit: a spheroid's equatorial semi-axis, an ellipsoid's shortest one.
+double lift_unit(const Spheroid& s) {
+  return s.a;
+}
+double lift_unit(const Ellipsoid& e) {
+  return e.inscribed_radius();
+}
+/// The upright probe of the hole-closing step (add_base_layer_of).
+Spheroid hole_probe(const Spheroid& s) {
+  return {0.8 * s.inscribed_radius(), s.b};
+}
+Spheroid hole_probe(const Ellipsoid& e) {
+  return {0.8 * e.inscribed_radius(), e.bounding_radius()};
+}
+
+template <class Shape>
+BaseLayerInfo add_base_layer_of(Grains& g, SequentialPlacer& placer, const Shape& shape,
+                                double density, const PeriodicXY& box, Rng& rng,
+                                int saturation_failures) {
   BaseLayerInfo info;
   double footprint = 0.0;
   const auto add = [&](const Vec3& pos, const Quat& q) {
     if (!placer.try_add(static_cast<std::int64_t>(g.size()), shape, density, pos, q, true)) {
       return false;
     }
-    const Vec3 u = long_axis(q);
     ++info.count;
-    info.top = std::max(info.top, pos.z() + shape.half_height(u));
-    footprint += shape.projected_area(u, Vec3::UnitZ());
+    info.top = std::max(info.top, pos.z() + half_height_of(shape, q));
+    footprint += footprint_of(shape, q);
     return true;
   };
   // 1. Orientation-first random sequential addition: draw a uniform orientation, then try many
@@ -81,11 +142,11 @@ BaseLayerInfo add_base_layer(Grains& g, SequentialPlacer& placer, const Spheroid
   int failures = 0;
   while (failures < saturation_failures / 40 + 1) {
     const Quat q = rng.rotation();
-    const double h = shape.half_height(long_axis(q));
+    const double h = half_height_of(shape, q);
     bool placed = false;
     for (int t = 0; t < kPositionsPerOrientation && !placed; ++t) {
       placed = add(Vec3(rng.uniform(0.0, box.lx), rng.uniform(0.0, box.ly),
-                        h + rng.uniform(0.0, 0.5 * shape.a)),
+                        h + rng.uniform(0.0, 0.5 * lift_unit(shape))),
                    q);
     }
     failures = placed ? 0 : failures + 1;
@@ -99,17 +160,18 @@ BaseLayerInfo add_base_layer(Grains& g, SequentialPlacer& placer, const Spheroid
   const int nx = std::max(1, static_cast<int>(std::ceil(box.lx / (0.25 * r_in))));
   const int ny = std::max(1, static_cast<int>(std::ceil(box.ly / (0.25 * r_in))));
   const Quat upright = Quat::Identity();
-  const Spheroid narrow{0.8 * r_in, shape.b};
+  const Spheroid narrow = hole_probe(shape);
   for (int ix = 0; ix < nx; ++ix) {
     for (int iy = 0; iy < ny; ++iy) {
       const double px = (ix + 0.5) * box.lx / nx, py = (iy + 0.5) * box.ly / ny;
       if (!placer.fits(narrow, Vec3(px, py, narrow.b), upright)) continue;
       bool placed = false;
       for (int level = 0; level <= 16 && !placed; ++level) {
-        const double lift = level * 0.125 * shape.a;  // bottom from 0 up to 2a above the floor
+        // bottom from 0 up to 2a above the floor
+        const double lift = level * 0.125 * lift_unit(shape);
         for (int t = 0; t < 16 && !placed; ++t) {
           const Quat q = t < 15 ? rng.rotation() : upright;
-          placed = add(Vec3(px, py, shape.half_height(long_axis(q)) + lift), q);
+          placed = add(Vec3(px, py, half_height_of(shape, q) + lift), q);
         }
       }
     }
@@ -118,15 +180,9 @@ BaseLayerInfo add_base_layer(Grains& g, SequentialPlacer& placer, const Spheroid
   return info;
 }
 
-void add_random_fill(Grains& g, SequentialPlacer& placer, std::int64_t count, const Spheroid& shape,
-                     double density, const PeriodicXY& box, double z_lo, double z_hi, Rng& rng) {
-  if (count <= 0) return;
-  add_random_fill(g, placer, std::vector<Spheroid>(static_cast<std::size_t>(count), shape), density,
-                  box, z_lo, z_hi, rng);
-}
-
-void add_random_fill(Grains& g, SequentialPlacer& placer, const std::vector<Spheroid>& shapes,
-                     double density, const PeriodicXY& box, double z_lo, double z_hi, Rng& rng) {
+template <class Shape>
+void add_random_fill_of(Grains& g, SequentialPlacer& placer, const std::vector<Shape>& shapes,
+                        double density, const PeriodicXY& box, double z_lo, double z_hi, Rng& rng) {
   const auto count = static_cast<std::int64_t>(shapes.size());
   if (count == 0) return;
   if (!(z_hi > z_lo)) {
@@ -136,7 +192,7 @@ void add_random_fill(Grains& g, SequentialPlacer& placer, const std::vector<Sphe
         z_lo, z_hi));
   }
   double volume = 0.0, reach = 0.0;
-  for (const Spheroid& s : shapes) {
+  for (const Shape& s : shapes) {
     volume += s.volume();
     reach = std::max(reach, s.bounding_radius());
   }
@@ -169,6 +225,37 @@ void add_random_fill(Grains& g, SequentialPlacer& placer, const std::vector<Sphe
   }
 }
 
+}  // namespace
+
+BaseLayerInfo add_base_layer(Grains& g, SequentialPlacer& placer, const Spheroid& shape,
+                             double density, const PeriodicXY& box, Rng& rng,
+                             int saturation_failures) {
+  return add_base_layer_of(g, placer, shape, density, box, rng, saturation_failures);
+}
+
+BaseLayerInfo add_base_layer(Grains& g, SequentialPlacer& placer, const Ellipsoid& shape,
+                             double density, const PeriodicXY& box, Rng& rng,
+                             int saturation_failures) {
+  return add_base_layer_of(g, placer, shape, density, box, rng, saturation_failures);
+}
+
+void add_random_fill(Grains& g, SequentialPlacer& placer, std::int64_t count, const Spheroid& shape,
+                     double density, const PeriodicXY& box, double z_lo, double z_hi, Rng& rng) {
+  if (count <= 0) return;
+  add_random_fill(g, placer, std::vector<Spheroid>(static_cast<std::size_t>(count), shape), density,
+                  box, z_lo, z_hi, rng);
+}
+
+void add_random_fill(Grains& g, SequentialPlacer& placer, const std::vector<Spheroid>& shapes,
+                     double density, const PeriodicXY& box, double z_lo, double z_hi, Rng& rng) {
+  add_random_fill_of(g, placer, shapes, density, box, z_lo, z_hi, rng);
+}
+
+void add_random_fill(Grains& g, SequentialPlacer& placer, const std::vector<Ellipsoid>& shapes,
+                     double density, const PeriodicXY& box, double z_lo, double z_hi, Rng& rng) {
+  add_random_fill_of(g, placer, shapes, density, box, z_lo, z_hi, rng);
+}
+
 void validate_initial_state(const Grains& g, const Config& cfg, const std::string& file) {
   const double w = cfg.domain.width;
   const double column = std::max(cfg.domain.height, cfg.fluid.column_height);
@@ -176,14 +263,18 @@ void validate_initial_state(const Grains& g, const Config& cfg, const std::strin
   const auto where = [&](std::size_t k) { return fmt::format("{}: grain id {}", file, g.id[k]); };
   double z_lo = std::numeric_limits<double>::infinity(), z_hi = -z_lo;
   for (std::size_t k = 0; k < g.size(); ++k) {
-    const Spheroid& s = g.shape[k];
+    // The spheroid's semi-axes (a, b, with c = a) or a triaxial grain's (a, c, b); the names
+    // the messages give its longest and shortest.
+    const Ellipsoid s = g.ellipsoid(k);
+    const bool triaxial = g.is_triaxial(k), oblate = g.shape[k].is_oblate();
+    const char* long_name = triaxial ? "a_max" : (oblate ? "a" : "b");
+    const char* minor_name = triaxial ? "a_min" : (oblate ? "b" : "a");
     const Vec3& x = g.x[k];
     if (w < 4.0 * s.bounding_radius()) {
       throw SetupError(fmt::format(
           "{}: long semi-axis {} = {} m needs domain.width >= 4 {} = {} m (a grain must not "
           "touch its own periodic image), but domain.width = {} m",
-          where(k), s.is_oblate() ? "a" : "b", s.bounding_radius(), s.is_oblate() ? "a" : "b",
-          4.0 * s.bounding_radius(), w));
+          where(k), long_name, s.bounding_radius(), long_name, 4.0 * s.bounding_radius(), w));
     }
     if (std::abs(x.x()) > kMaxLateralWidths * w || std::abs(x.y()) > kMaxLateralWidths * w) {
       throw SetupError(
@@ -210,8 +301,7 @@ void validate_initial_state(const Grains& g, const Config& cfg, const std::strin
           fmt::format("{}: speed |v| = {:.4g} m/s, tip speed |w| {} = {:.4g} m/s: above "
                       "{:.4g} m/s a head-on contact would overlap by more than the "
                       "minor semi-axis {} = {} m (contact.normal_stiffness = {} N/m)",
-                      where(k), v, s.is_oblate() ? "a" : "b", tip, v_max, s.is_oblate() ? "b" : "a",
-                      s.inscribed_radius(), k_n));
+                      where(k), v, long_name, tip, v_max, minor_name, s.inscribed_radius(), k_n));
     }
     z_lo = std::min(z_lo, x.z() - s.bounding_radius());
     z_hi = std::max(z_hi, x.z() + s.bounding_radius());
@@ -243,6 +333,40 @@ void validate_initial_state(const Grains& g, const Config& cfg, const std::strin
   }
 }
 
+namespace {
+
+// particles.shape = "ellipsoid": the base layer of reference grains (particles.axis_ratios at
+// particles.equivalent_radius), then the fill's grains, of the reference shape scaled by
+// particles.size_distribution, largest first; the random draws in the order of the spheroid
+// fill's (base layer, then the size factors).
+Grains make_triaxial_state(const Config& cfg, const PeriodicXY& box) {
+  const Ellipsoid shape = fill_ellipsoid(cfg.particles);
+  const Ellipsoid largest = largest_fill_grain(cfg.particles);
+  Rng rng(cfg.run.seed);
+  Grains g;
+  SequentialPlacer placer(g, box, std::max(shape.bounding_radius(), largest.bounding_radius()),
+                          cfg.domain.height, static_cast<std::size_t>(cfg.particles.count));
+  double base_top = 0.0;
+  if (cfg.domain.base == BaseKind::RandomLayer) {
+    base_top = add_base_layer(g, placer, shape, cfg.particles.density, box, rng).top;
+  }
+  const double z_lo = base_top + largest.bounding_radius();
+  const double z_hi = cfg.domain.height - largest.bounding_radius();
+  const std::size_t n_base = g.size();
+  std::vector<Ellipsoid> shapes;
+  for (const double f : draw_size_factors(cfg.particles, cfg.particles.count, rng)) {
+    shapes.push_back(f == 1.0 ? shape : fill_ellipsoid(cfg.particles, f));
+  }
+  std::stable_sort(shapes.begin(), shapes.end(), [](const Ellipsoid& x, const Ellipsoid& y) {
+    return x.bounding_radius() > y.bounding_radius();
+  });
+  add_random_fill(g, placer, shapes, cfg.particles.density, box, z_lo, z_hi, rng);
+  number_bottom_up(g, n_base);
+  return g;
+}
+
+}  // namespace
+
 Grains make_initial_state(const Config& cfg) {
   const PeriodicXY box{cfg.domain.width, cfg.domain.width};
   if (cfg.particles.initial != "random") {
@@ -267,6 +391,7 @@ Grains make_initial_state(const Config& cfg) {
     g.sync_angmom_from_w();
     return g;
   }
+  if (cfg.particles.shape == GrainShape::Ellipsoid) return make_triaxial_state(cfg, box);
   // The base layer is of reference grains (particles.equivalent_radius, particles.aspect_ratio);
   // the fill's grains follow particles.size_distribution and particles.mixture_*, the largest
   // (by bounding radius) placed first (docs/CONFIG.md).

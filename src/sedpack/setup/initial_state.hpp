@@ -34,10 +34,16 @@ class SequentialPlacer {
                const Quat& ori, bool fixed);
   /// True when a grain of `shape` at (pos, ori) would overlap nothing.
   [[nodiscard]] bool fits(const Spheroid& shape, const Vec3& pos, const Quat& ori) const;
+  /// The same for a triaxial ellipsoid (body axes the columns of ori's rotation); once the
+  /// region holds a triaxial grain every test takes the 3x3 solver (perram_wertheim_3x3.hpp).
+  bool try_add(std::int64_t id, const Ellipsoid& shape, double density, const Vec3& pos,
+               const Quat& ori, bool fixed);
+  [[nodiscard]] bool fits(const Ellipsoid& shape, const Vec3& pos, const Quat& ori) const;
 
  private:
   void insert(std::size_t index);
   Grains& g_;
+  bool triaxial_ = false;  ///< g_ holds a triaxial grain
   PeriodicXY box_;
   CellGrid grid_;
   std::vector<std::vector<std::int64_t>> buckets_;  // per cell; setup only: allocation is fine
@@ -58,6 +64,11 @@ struct BaseLayerInfo {
 BaseLayerInfo add_base_layer(Grains& g, SequentialPlacer& placer, const Spheroid& shape,
                              double density, const PeriodicXY& box, Rng& rng,
                              int saturation_failures = 4000);
+/// The same layer of triaxial grains (particles.shape = "ellipsoid"): the probe of step 2 is an
+/// upright spheroid of radius 0.8 a_min and half-length a_max.
+BaseLayerInfo add_base_layer(Grains& g, SequentialPlacer& placer, const Ellipsoid& shape,
+                             double density, const PeriodicXY& box, Rng& rng,
+                             int saturation_failures = 4000);
 
 /// `count` mobile grains at uniformly random positions (centres with z in [z_lo, z_hi]) and
 /// orientations, at rest, without overlaps. Throws SetupError when the column cannot hold them.
@@ -66,6 +77,8 @@ void add_random_fill(Grains& g, SequentialPlacer& placer, std::int64_t count, co
 /// The same with one shape per grain, placed in the order given (the placer's cell must hold the
 /// largest; z_lo and z_hi must keep the largest inside the column).
 void add_random_fill(Grains& g, SequentialPlacer& placer, const std::vector<Spheroid>& shapes,
+                     double density, const PeriodicXY& box, double z_lo, double z_hi, Rng& rng);
+void add_random_fill(Grains& g, SequentialPlacer& placer, const std::vector<Ellipsoid>& shapes,
                      double density, const PeriodicXY& box, double z_lo, double z_hi, Rng& rng);
 
 /// Renumbers grains first .. size() - 1 from the bottom up (increasing centre height, ties by
@@ -94,8 +107,9 @@ void validate_initial_state(const Grains& g, const Config& cfg, const std::strin
 
 /// The whole initial state of a run from its config: base layer (or none) and random fill, or the
 /// CSV named by particles.initial (which then holds every grain, fixed ones too, in the file's
-/// order). The fill is numbered bottom up (number_bottom_up) after the base layer, whose grains
-/// keep their placement order.
+/// order). With particles.shape = "ellipsoid" the base layer and the fill are triaxial grains of
+/// particles.axis_ratios. The fill is numbered bottom up (number_bottom_up) after the base layer,
+/// whose grains keep their placement order.
 Grains make_initial_state(const Config& cfg);
 
 }  // namespace sedpack

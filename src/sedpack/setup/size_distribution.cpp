@@ -37,6 +37,18 @@ Spheroid largest_grain(const ParticleParams& p) {
   return second.bounding_radius() > first.bounding_radius() ? second : first;
 }
 
+Ellipsoid fill_ellipsoid(const ParticleParams& p, double factor) {
+  return Ellipsoid::from_equivalent_radius(
+      p.equivalent_radius * factor,
+      {p.axis_ratios.at(0), p.axis_ratios.at(1), p.axis_ratios.at(2)});
+}
+
+Ellipsoid largest_fill_grain(const ParticleParams& p) {
+  if (p.shape == GrainShape::Ellipsoid) return fill_ellipsoid(p, size_range(p).hi);
+  const Spheroid s = largest_grain(p);
+  return {s.a, s.a, s.b};
+}
+
 std::vector<bool> draw_mixture(const ParticleParams& p, std::int64_t count, Rng& rng) {
   std::vector<bool> second(static_cast<std::size_t>(std::max<std::int64_t>(count, 0)), false);
   if (!(p.mixture_fraction > 0.0)) return second;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "sedpack/config/params.hpp"
+#include "sedpack/geometry/ellipsoid.hpp"
 #include "sedpack/geometry/spheroid.hpp"
 #include "sedpack/setup/rng.hpp"
 
@@ -28,6 +29,13 @@ struct SizeRange {
 /// fill can hold (over both shapes of a mixture).
 [[nodiscard]] Spheroid smallest_grain(const ParticleParams& p);
 [[nodiscard]] Spheroid largest_grain(const ParticleParams& p);
+
+/// particles.shape = "ellipsoid": the grain of equivalent radius particles.equivalent_radius
+/// times `factor` with semi-axes in the proportions particles.axis_ratios (x, y, z).
+[[nodiscard]] Ellipsoid fill_ellipsoid(const ParticleParams& p, double factor = 1.0);
+/// The shape of the fill's largest grain (largest_grain, or fill_ellipsoid at the largest
+/// factor), as an Ellipsoid (a spheroid is one with ax = ay), whatever particles.shape.
+[[nodiscard]] Ellipsoid largest_fill_grain(const ParticleParams& p);
 
 /// `count` shape choices drawn in order from `rng`: true for the second shape of a mixture (no
 /// draw at all when particles.mixture_fraction = 0: all false).
