@@ -59,8 +59,6 @@ TEST(Triaxial, GrainsCarryTheirThirdSemiAxisAndTheSpheroidLayersRefuseThem) {
   // spheroids only say so instead of using a wrong volume or shape.
   const PeriodicXY box{0.05, 0.05};
   EXPECT_NO_THROW((void)analyze_packing(g, {}, box, AnalysisParams{}));
-  EXPECT_THROW(write_lammps_data(g, box, "unused.data"), std::invalid_argument);
-  EXPECT_FALSE(std::filesystem::exists("unused.data"));
   Config c = isolated_config();
   EXPECT_THROW((void)make_engine(c, g, make_engine_settings(c, 1e-6)), std::invalid_argument);
 }

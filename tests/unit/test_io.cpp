@@ -754,18 +754,24 @@ TEST_F(IoTest, FindScriptLooksBesideTheBinaryThenInShareThenInTheSourceTree) {
 
 // ----------------------------------------------------------------------------- LAMMPS data
 
-// particles state -> LAMMPS data file -> state: ids, positions, orientations, shapes, fixed
-// flags and velocities bit for bit; the angular velocity travels as the angular momentum
-// L = R I R^T w (LAMMPS's Velocities of an ellipsoid), so it comes back to rounding.
+// particles state -> LAMMPS data file -> state: ids, positions, orientations, shapes (spheroids
+// and triaxial grains, whose shapey is 2c), fixed flags and velocities bit for bit; the angular
+// velocity travels as the angular momentum L = R I R^T w (LAMMPS's Velocities of an ellipsoid),
+// so it comes back to rounding.
 TEST_F(IoTest, LammpsDataRoundTripIsExactButForTheAngularVelocitysRounding) {
   Grains g;
   std::mt19937_64 rng(7);
   std::normal_distribution<double> gauss;
   std::uniform_real_distribution<double> uni(0.0, 1.0);
   for (int k = 0; k < 40; ++k) {
-    const Spheroid s = Spheroid::from_equivalent_radius(2e-3, 0.3 + 0.7 * uni(rng));
-    g.add(k, s, 2700.0, Vec3(0.03 * uni(rng), 0.03 * uni(rng), 0.05 * uni(rng)),
-          quaternion_from_gaussians(gauss(rng), gauss(rng), gauss(rng), gauss(rng)), k < 5);
+    const Vec3 x(0.03 * uni(rng), 0.03 * uni(rng), 0.05 * uni(rng));
+    const Quat q = quaternion_from_gaussians(gauss(rng), gauss(rng), gauss(rng), gauss(rng));
+    if (k % 4 == 3) {
+      g.add(k, Ellipsoid::from_equivalent_radius(2e-3, {0.5 + uni(rng), 1.0, 0.5 + uni(rng)}),
+            2700.0, x, q, k < 5);
+    } else {
+      g.add(k, Spheroid::from_equivalent_radius(2e-3, 0.3 + 0.7 * uni(rng)), 2700.0, x, q, k < 5);
+    }
     g.v.back() = Vec3(gauss(rng), gauss(rng), gauss(rng)) * 0.1;
     g.w.back() = Vec3(gauss(rng), gauss(rng), gauss(rng)) * 10.0;
   }
@@ -781,6 +787,8 @@ TEST_F(IoTest, LammpsDataRoundTripIsExactButForTheAngularVelocitysRounding) {
     EXPECT_EQ(r.fixed[k], g.fixed[k]);
     EXPECT_EQ(bits(r.shape[k].a), bits(g.shape[k].a));
     EXPECT_EQ(bits(r.shape[k].b), bits(g.shape[k].b));
+    EXPECT_EQ(bits(r.semi_axis_y(k)), bits(g.semi_axis_y(k)));
+    EXPECT_EQ(r.is_triaxial(k), k % 4 == 3);
     EXPECT_EQ(bits(r.mass[k]), bits(g.mass[k]));
     for (int c = 0; c < 3; ++c) {
       EXPECT_EQ(bits(r.x[k][c]), bits(g.x[k][c]));
@@ -840,8 +848,8 @@ TEST_F(IoTest, LammpsDataProblemsAreNamedWithFileAndLine) {
       {"density", head + "1 1 1 1000 0.5 0.5 0.5\n" + ell, ":12: density 1000 differs"},
       {"flat", head + atom + "\nEllipsoids\n\n1 0.004 0.004 0 1 0 0 0\n",
        ":16: shape (0.004, 0.004, 0)"},
-      {"triaxial", head + atom + "\nEllipsoids\n\n1 0.002 0.003 0.004 1 0 0 0\n",
-       "shapex = shapey, both > 0"},
+      {"negative", head + atom + "\nEllipsoids\n\n1 0.002 -0.003 0.004 1 0 0 0\n",
+       ":16: shape (0.002, -0.003, 0.004): the three diameters along body x, y and z must be > 0"},
       {"no shape", head + atom, ":12: atom-ID 1 has no Ellipsoids line"},
       {"quaternion", head + atom + "\nEllipsoids\n\n1 0.002 0.002 0.004 2 0 0 0\n",
        ":16: quaternion norm 2"},

@@ -217,6 +217,32 @@ TEST(Render, ObliqueSilhouetteAreaMatchesAnalyticProjectedArea) {
   }
 }
 
+// A triaxial grain's silhouette is its exact shadow, area pi ax ay az sqrt(n^T M n)
+// (Ellipsoid::projected_area), from the side, the top and obliquely for random orientations; the
+// same numbers for a spheroid would be wrong by its third semi-axis (ay = 2 ax here).
+TEST(Render, TriaxialSilhouetteAreaMatchesItsProjectedArea) {
+  const Ellipsoid e = Ellipsoid::from_equivalent_radius(1e-3, {0.5, 1.0, 1.6});
+  const PeriodicXY box{8e-3, 8e-3};
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> gauss;
+  for (const auto view :
+       {RenderSettings::View::Side, RenderSettings::View::Top, RenderSettings::View::Oblique}) {
+    for (int trial = 0; trial < 3; ++trial) {
+      const Quat q = quaternion_from_gaussians(gauss(rng), gauss(rng), gauss(rng), gauss(rng));
+      Grains g;
+      g.add(0, e, 2500.0, Vec3(4e-3, 4e-3, 4e-3), q, false);
+      ASSERT_TRUE(g.is_triaxial(0));
+      const RenderSettings s = measuring(view, 500, 500);
+      const RenderCamera cam = frame_camera(g, box, s);
+      const Coverage c = coverage(render_image(g, box, s), s);
+      const double expect = e.projected_area(q.toRotationMatrix(), cam.view) *
+                            cam.pixels_per_metre * cam.pixels_per_metre;
+      ASSERT_GT(expect, 2000.0);
+      EXPECT_NEAR(static_cast<double>(c.count), expect, 0.03 * expect) << "trial " << trial;
+    }
+  }
+}
+
 // Many grains binned into screen tiles: from the top, grains side by side on a grid whose
 // shadows do not overlap cover exactly the sum of their projected areas (nothing is lost at
 // tile borders).

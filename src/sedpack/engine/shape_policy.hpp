@@ -24,10 +24,10 @@
 // The bounding sphere, capsule and inscribed radius of a grain (PairShapes), and its inertia
 // (Grains::inertia) are set from the grain state.
 //
-// Two policies: SpheroidShape (every run's; the prolate fast path) and EllipsoidShape (triaxial
-// grains, Grains::c; the 3x3 solver, no separation certificates). The layers outside the engine
-// take spheroids only (require_spheroids), so EllipsoidShape steps states that code builds
-// (tests/physics/test_triaxial.cpp); no config key selects it.
+// Two policies: SpheroidShape (a run of spheroids; the prolate fast path) and EllipsoidShape
+// (triaxial grains, Grains::c; the 3x3 solver, no separation certificates), which a run takes for
+// a state that holds a triaxial grain (EllipsoidEngine, engine/factory.hpp; particles.shape =
+// "ellipsoid", docs/CONFIG.md).
 #pragma once
 
 #include <concepts>

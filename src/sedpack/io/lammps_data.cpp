@@ -49,12 +49,13 @@ bool is_lammps_data_path(const fs::path& path) {
 }
 
 void write_lammps_data(const Grains& g, const PeriodicXY& box, const fs::path& path) {
-  require_spheroids(g, "the LAMMPS data writer");
+  // The box's z range: every grain's bounding sphere (a prolate spheroid's b), and room above.
   double zlo = 0.0, zhi = 0.0, bmax = 0.0;
   for (std::size_t k = 0; k < g.size(); ++k) {
-    zlo = std::min(zlo, g.x[k].z() - g.shape[k].b);
-    zhi = std::max(zhi, g.x[k].z() + g.shape[k].b);
-    bmax = std::max(bmax, g.shape[k].b);
+    const double r = g.ellipsoid(k).bounding_radius();
+    zlo = std::min(zlo, g.x[k].z() - r);
+    zhi = std::max(zhi, g.x[k].z() + r);
+    bmax = std::max(bmax, r);
   }
   zhi += 2.0 * bmax;
   write_file_atomically(path, [&](std::ostream& os) {
@@ -67,15 +68,17 @@ void write_lammps_data(const Grains& g, const PeriodicXY& box, const fs::path& p
     // per-atom mass; atom_style ellipsoid takes the density per atom instead.
     os << "\nAtoms # ellipsoid\n\n";
     for (std::size_t k = 0; k < g.size(); ++k) {
-      const double density = g.mass[k] / g.shape[k].volume();
+      const double volume = g.is_triaxial(k) ? g.ellipsoid(k).volume() : g.shape[k].volume();
+      const double density = g.mass[k] / volume;
       os << g.id[k] + 1 << ' ' << (g.fixed[k] ? kFixedType : kMobileType) << " 1 " << g17(density)
          << ' ' << g17(g.x[k].x()) << ' ' << g17(g.x[k].y()) << ' ' << g17(g.x[k].z()) << '\n';
     }
     os << "\nEllipsoids\n\n";
     for (std::size_t k = 0; k < g.size(); ++k) {
-      const double a2 = 2.0 * g.shape[k].a, b2 = 2.0 * g.shape[k].b;
+      // LAMMPS's shape is the three diameters along body x, y, z: 2a, 2c, 2b.
+      const double a2 = 2.0 * g.shape[k].a, c2 = 2.0 * g.semi_axis_y(k), b2 = 2.0 * g.shape[k].b;
       const Quat& q = g.q[k];
-      os << g.id[k] + 1 << ' ' << g17(a2) << ' ' << g17(a2) << ' ' << g17(b2) << ' ' << g17(q.w())
+      os << g.id[k] + 1 << ' ' << g17(a2) << ' ' << g17(c2) << ' ' << g17(b2) << ' ' << g17(q.w())
          << ' ' << g17(q.x()) << ' ' << g17(q.y()) << ' ' << g17(q.z()) << '\n';
     }
     os << "\nVelocities\n\n";
@@ -289,9 +292,9 @@ Grains read_lammps_data(const fs::path& path, double density, LammpsBox* box_out
     if (it == shapes.end())
       throw fail(a.line, fmt::format("atom-ID {} has no Ellipsoids line", a.id));
     const Shape& s = it->second;
-    if (!(s.sx > 0.0) || !(s.sz > 0.0) || s.sx != s.sy) {
-      throw fail(s.line, fmt::format("shape ({}, {}, {}): sedpack grains are spheroids about the "
-                                     "body z axis (shapex = shapey, both > 0, shapez > 0)",
+    if (!(s.sx > 0.0) || !(s.sy > 0.0) || !(s.sz > 0.0)) {
+      throw fail(s.line, fmt::format("shape ({}, {}, {}): the three diameters along body x, y and "
+                                     "z must be > 0 (a point particle is not a sedpack grain)",
                                      s.sx, s.sy, s.sz));
     }
     Quat q = s.q;
@@ -301,7 +304,12 @@ Grains read_lammps_data(const fs::path& path, double density, LammpsBox* box_out
                  fmt::format("quaternion norm {:.9g} differs from 1 by more than 1e-6", norm));
     }
     if (std::abs(norm - 1.0) > 4.0 * std::numeric_limits<double>::epsilon()) q.coeffs() /= norm;
-    g.add(a.id - 1, Spheroid{0.5 * s.sx, 0.5 * s.sz}, density, a.x, q, a.fixed);
+    // shapex = shapey: a spheroid about body z; otherwise a triaxial grain (Grains::c = shapey/2).
+    if (s.sx == s.sy) {
+      g.add(a.id - 1, Spheroid{0.5 * s.sx, 0.5 * s.sz}, density, a.x, q, a.fixed);
+    } else {
+      g.add(a.id - 1, Ellipsoid{0.5 * s.sx, 0.5 * s.sy, 0.5 * s.sz}, density, a.x, q, a.fixed);
+    }
     g.q.back() = q;
     if (const auto v = velocities.find(a.id); v != velocities.end()) {
       g.v.back() = v->second.first;

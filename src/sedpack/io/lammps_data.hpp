@@ -5,8 +5,8 @@
 //   Ellipsoids             atom-ID shapex shapey shapez quatw quati quatj quatk
 //   Velocities             atom-ID vx vy vz lx ly lz   (l: angular momentum, lab frame)
 // with LAMMPS ID = sedpack id + 1 (LAMMPS ids start at 1), atom type 1 = mobile, 2 = fixed, and
-// the shape as the three diameters (2a, 2a, 2b) along the body axes (b along body z, as in
-// sedpack; the quaternion maps body to lab in both codes).
+// the shape as the three diameters (2a, 2c, 2b) along the body axes (b along body z, as in
+// sedpack, c = a for a spheroid; the quaternion maps body to lab in both codes).
 #pragma once
 
 #include <filesystem>
@@ -28,8 +28,9 @@ struct LammpsBox {
 };
 
 /// Reads a LAMMPS data file written by write_lammps_data or by LAMMPS (`write_data`) for
-/// atom_style ellipsoid: every atom must be an ellipsoid (flag 1) with an Ellipsoids line, a
-/// spheroid about its body z axis (shapex = shapey <= shapez), of atom type 1 or 2, and of
+/// atom_style ellipsoid: every atom must be an ellipsoid (flag 1) with an Ellipsoids line of three
+/// positive diameters (shapex = shapey: a spheroid about body z; otherwise a triaxial grain with
+/// Grains::c = shapey / 2), of atom type 1 or 2, and of
 /// `density` (sedpack has one density for all grains: particles.density; 0: the first atom's,
 /// and every other atom must have the same). Positions are shifted
 /// by (-xlo, -ylo, 0) so that the box starts at the origin. Velocities are optional (zero when

@@ -27,7 +27,6 @@ using Srgb8 = std::array<std::uint8_t, 3>;
 constexpr int kTilePixels = 16;  // screen-space bin edge [output pixels]
 
 void validate(const Grains& g, const PeriodicXY& box, const RenderSettings& s) {
-  require_spheroids(g, "the renderer");
   if (s.width < 16 || s.height < 16 || s.width > 16384 || s.height > 16384) {
     throw std::invalid_argument(fmt::format(
         "render: image size {}x{} out of range (each side 16..16384 pixels)", s.width, s.height));
@@ -44,11 +43,16 @@ void validate(const Grains& g, const PeriodicXY& box, const RenderSettings& s) {
   if (g.q.size() != n || g.shape.size() != n || g.fixed.size() != n) {
     throw std::invalid_argument("render: grain arrays x, q, shape, fixed have different lengths");
   }
+  if (!g.c.empty() && g.c.size() != n) {
+    throw std::invalid_argument("render: grain arrays x and c have different lengths");
+  }
   for (std::size_t i = 0; i < n; ++i) {
     const Spheroid& sh = g.shape[i];
-    if (!(sh.a > 0.0) || !(sh.b > 0.0) || !std::isfinite(sh.a) || !std::isfinite(sh.b)) {
+    const double c = g.semi_axis_y(i);
+    if (!(sh.a > 0.0) || !(sh.b > 0.0) || !(c > 0.0) || !std::isfinite(sh.a) ||
+        !std::isfinite(sh.b) || !std::isfinite(c)) {
       throw std::invalid_argument(fmt::format(
-          "render: grain {} has semi-axes a = {}, b = {} (must be > 0)", i, sh.a, sh.b));
+          "render: grain {} has semi-axes a = {}, b = {}, c = {} (must be > 0)", i, sh.a, sh.b, c));
     }
     if (!g.x[i].allFinite() || !g.q[i].coeffs().allFinite()) {
       throw std::invalid_argument(fmt::format("render: grain {} has a non-finite state", i));
@@ -85,7 +89,9 @@ struct Prim {
   double near;        // smallest depth of any point: cd - sqrt(v^T Q v)
   double mvv, mvr, mvs, mrr, mrs, mss;
   Vec3 u;          // long axis (for the surface normal M d)
-  double ia2, km;  // M = ia2 I + km u u^T
+  double ia2, km;  // M = ia2 I + km u u^T for a spheroid
+  bool triaxial;   // M is the general m below (a triaxial grain)
+  Mat3 m;
   Rgb albedo;
   bool fixed;
 };
@@ -138,7 +144,8 @@ RenderCamera make_camera(const Grains& g, const PeriodicXY& box, const RenderSet
   double zmin = std::numeric_limits<double>::infinity(), zmax = -zmin;
   for (std::size_t i = 0; i < g.size(); ++i) {
     if (!drawn(g, i, s)) continue;
-    const double h = g.shape[i].half_height(long_axis(g.q[i]));
+    const double h = g.is_triaxial(i) ? g.ellipsoid(i).half_height(g.q[i].toRotationMatrix())
+                                      : g.shape[i].half_height(long_axis(g.q[i]));
     zmin = std::min(zmin, g.x[i].z() - h);
     zmax = std::max(zmax, g.x[i].z() + h);
   }
@@ -210,13 +217,22 @@ Scene build_scene(const Grains& g, const PeriodicXY& box, const RenderSettings& 
     const Vec3 c0 = box.wrap(g.x[i]);
     const double a2 = sh.a * sh.a, k = sh.b * sh.b - a2;
     const double ia2 = 1.0 / a2, km = 1.0 / (sh.b * sh.b) - ia2;
-    const double hx = std::sqrt(a2 + k * u.x() * u.x());  // half-extents along x and y
-    const double hy = std::sqrt(a2 + k * u.y() * u.y());
+    // A triaxial grain: its full Q and M (docs/VISUALIZE.md: coloured by its body z axis u).
+    const bool triaxial = g.is_triaxial(i);
+    Mat3 Q = Mat3::Zero(), M = Mat3::Zero();
+    if (triaxial) {
+      const Mat3 R = g.q[i].toRotationMatrix();
+      Q = g.ellipsoid(i).shape_matrix(R);
+      M = g.ellipsoid(i).inverse_shape_matrix(R);
+    }
+    // half-extents along x and y
+    const double hx = triaxial ? std::sqrt(Q(0, 0)) : std::sqrt(a2 + k * u.x() * u.x());
+    const double hy = triaxial ? std::sqrt(Q(1, 1)) : std::sqrt(a2 + k * u.y() * u.y());
     const bool is_fixed = g.fixed[i] != 0;
     sc.any_fixed = sc.any_fixed || is_fixed;
     if (!is_fixed) {
       any_mobile = true;
-      all_oblate = all_oblate && sh.is_oblate();
+      all_oblate = all_oblate && sh.is_oblate() && !triaxial;
     }
     Rgb albedo = grey;
     if (!is_fixed) {
@@ -225,7 +241,7 @@ Scene build_scene(const Grains& g, const PeriodicXY& box, const RenderSettings& 
                            : (g.x[i].z() - sc.colour_lo) / (sc.colour_hi - sc.colour_lo);
       albedo = colour_map(t);
     }
-    radius_sum += sh.equivalent_radius();
+    radius_sum += triaxial ? g.ellipsoid(i).equivalent_radius() : sh.equivalent_radius();
     ++n_drawn;
     const double ur = u.dot(r), us = u.dot(up), uv = u.dot(v);
     // Every periodic image whose x-y extent reaches into the cell [0,lx] x [0,ly].
@@ -249,6 +265,19 @@ Scene build_scene(const Grains& g, const PeriodicXY& box, const RenderSettings& 
         p.mrr = ia2 + km * ur * ur;
         p.mrs = km * ur * us;
         p.mss = ia2 + km * us * us;
+        if (triaxial) {
+          p.hx = std::sqrt(r.dot(Q * r));
+          p.hy = std::sqrt(up.dot(Q * up));
+          p.near = p.cd - std::sqrt(v.dot(Q * v));
+          p.mvv = v.dot(M * v);
+          p.mvr = v.dot(M * r);
+          p.mvs = v.dot(M * up);
+          p.mrr = r.dot(M * r);
+          p.mrs = r.dot(M * up);
+          p.mss = up.dot(M * up);
+          p.m = M;
+        }
+        p.triaxial = triaxial;
         p.u = u;
         p.ia2 = ia2;
         p.km = km;
@@ -365,7 +394,7 @@ void render_tile(const Scene& sc, const PeriodicXY& box, const RenderSettings& s
           const Prim& p = sc.prims[hit];
           const double ex = X - p.cx, ey = Y - p.cy;
           const Vec3 d = ex * r + ey * up + best_tau * v;  // hit point relative to the centre
-          const Vec3 md = p.ia2 * d + p.km * p.u.dot(d) * p.u;
+          const Vec3 md = p.triaxial ? Vec3(p.m * d) : Vec3(p.ia2 * d + p.km * p.u.dot(d) * p.u);
           double shade, spec = 0.0, edge_px;
           if (cut) {
             // Flat cut face on a cell wall; distance to its rim from the 3-D field

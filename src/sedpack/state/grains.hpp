@@ -29,9 +29,9 @@ struct Grains {
   std::vector<Spheroid> shape;
   /// Semi-axis along body y of every grain, or empty when every grain is a spheroid (c = a).
   /// Triaxial grains are stepped by the engine with EllipsoidShape (engine/shape_policy.hpp),
-  /// archived in checkpoints, read and written by particles.csv, measured by the analysis and
-  /// drawn by the VTK and XYZ writers; the layers that take spheroids only (the spheroid engine,
-  /// the LAMMPS output, the renderer) refuse a state that has them (require_spheroids).
+  /// archived in checkpoints, read and written by particles.csv and the LAMMPS data files,
+  /// measured by the analysis and drawn by the VTK and XYZ writers and the renderer; the spheroid
+  /// engine refuses a state that has them (require_spheroids).
   std::vector<double> c;
   std::vector<double> mass;         ///< [kg]
   std::vector<Vec3> inertia;        ///< body-frame principal moments [kg m^2]
@@ -139,8 +139,8 @@ struct Grains {
   }
 };
 
-/// Throws std::invalid_argument naming `what` when g holds a triaxial grain: for the layers that
-/// take spheroids only (Grains::c).
+/// Throws std::invalid_argument naming `what` when g holds a triaxial grain: for code that takes
+/// spheroids only (Grains::c; the spheroid engine).
 inline void require_spheroids(const Grains& g, const char* what) {
   if (g.has_triaxial()) {
     throw std::invalid_argument(std::string(what) +
