@@ -449,6 +449,34 @@ TEST(SweepPlan, CartesianProductInFileOrderLastKeyFastest) {
   fs::remove_all(root);
 }
 
+// A grid over a key that takes a list of numbers: each list is one value of the axis, labelled
+// as a list, and a list of anything but numbers is refused.
+TEST(SweepPlan, ListsOfNumbersAreGridValues) {
+  const fs::path root = scratch("plan_lists");
+  spit(root / "base.toml", kBase);
+  spit(root / "s.toml",
+       "base = \"base.toml\"\n[set]\n\"particles.shape\" = \"ellipsoid\"\n[grid]\n"
+       "\"particles.axis_ratios\" = [[0.8, 1.0, 1.25], [0.5, 1, 1.6]]\n");
+  const SweepPlan p = load_sweep(root / "s.toml");
+  ASSERT_EQ(p.cases.size(), 2u);
+  EXPECT_EQ(p.cases[0].values, (std::vector<std::string>{"[0.8, 1, 1.25]"}));
+  EXPECT_EQ(p.cases[1].dir_name, "particles.axis_ratios=_0.5__1__1.6_");
+  EXPECT_EQ(p.cases[1].config.particles.axis_ratios, (std::vector<double>{0.5, 1.0, 1.6}));
+  EXPECT_EQ(p.cases[1].config.particles.shape, GrainShape::Ellipsoid);
+  spit(root / "bad.toml",
+       "base = \"base.toml\"\n[grid]\n\"particles.sizes\" = [[\"a\"], [\"b\"]]\n");
+  try {
+    (void)load_sweep(root / "bad.toml");
+    ADD_FAILURE() << "a list of strings was taken as a grid value";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("values must be numbers, strings, booleans or lists of "
+                                         "numbers, got a list of other values"),
+              std::string::npos)
+        << e.what();
+  }
+  fs::remove_all(root);
+}
+
 TEST(SweepMean, HandComputedMeansAndStandardErrors) {
   ResultsTable t;
   t.key_columns = {"particles.aspect_ratio", "run.seed", "fluid.viscosity"};

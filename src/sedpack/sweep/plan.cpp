@@ -51,7 +51,20 @@ std::string value_label(const toml::node& n) {
   if (const auto* i = n.as_integer()) return fmt::format("{}", i->get());
   if (const auto* b = n.as_boolean()) return b->get() ? "true" : "false";
   if (const auto* s = n.as_string()) return std::string(s->get());
+  if (const auto* a = n.as_array()) {
+    // A list of numbers (particles.axis_ratios = [0.8, 1.0, 1.25]): "[0.8, 1, 1.25]".
+    std::string out = "[";
+    for (const auto& e : *a) out += (out.size() > 1 ? ", " : "") + value_label(e);
+    return out + "]";
+  }
   return toml_value_text(n);
+}
+
+/// True for a TOML array whose elements are all numbers (and that has one).
+bool is_number_list(const toml::node& n) {
+  const auto* a = n.as_array();
+  return a != nullptr && !a->empty() &&
+         std::all_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_number(); });
 }
 
 /// "number", "string", "boolean", ... : integers and floats are both numbers, so that
@@ -289,11 +302,11 @@ SweepPlan load_sweep(const fs::path& sweep_file, const std::optional<fs::path>& 
               "one type",
               where, e.pos.line, e.key, kind, kind_of(v)));
         }
-        if (v.is_array() || v.is_table() || kind == "date/time") {
-          throw ConfigError(
-              fmt::format("{}:{}: [grid] {}: values must be numbers, strings or "
-                          "booleans, got a {}",
-                          where, e.pos.line, e.key, kind_of(v)));
+        if ((v.is_array() && !is_number_list(v)) || v.is_table() || kind == "date/time") {
+          throw ConfigError(fmt::format(
+              "{}:{}: [grid] {}: values must be numbers, strings, booleans or "
+              "lists of numbers, got a {}",
+              where, e.pos.line, e.key, v.is_array() ? "list of other values" : kind_of(v)));
         }
         const std::string label = value_label(v);
         if (!labels.insert(label).second) {
