@@ -335,13 +335,14 @@ void validate_initial_state(const Grains& g, const Config& cfg, const std::strin
 
 namespace {
 
-// particles.shape = "ellipsoid": the base layer of reference grains (particles.axis_ratios at
-// particles.equivalent_radius), then the fill's grains, of the reference shape scaled by
-// particles.size_distribution, largest first; the random draws in the order of the spheroid
-// fill's (base layer, then the size factors).
-Grains make_triaxial_state(const Config& cfg, const PeriodicXY& box) {
-  const Ellipsoid shape = fill_ellipsoid(cfg.particles);
-  const Ellipsoid largest = largest_fill_grain(cfg.particles);
+// A random state: the base layer of reference grains `shape` (when domain.base asks for one),
+// then the fill's grains, drawn by `draw_fill(rng)` after the base layer, placed largest first
+// (by bounding radius; the order among equal ones is the draw order) between the base layer and
+// the top of the column, which keep the largest grain `largest` inside; the fill is numbered
+// bottom up.
+template <class Shape, class DrawFill>
+Grains random_state(const Config& cfg, const PeriodicXY& box, const Shape& shape,
+                    const Shape& largest, DrawFill draw_fill) {
   Rng rng(cfg.run.seed);
   Grains g;
   SequentialPlacer placer(g, box, std::max(shape.bounding_radius(), largest.bounding_radius()),
@@ -353,11 +354,8 @@ Grains make_triaxial_state(const Config& cfg, const PeriodicXY& box) {
   const double z_lo = base_top + largest.bounding_radius();
   const double z_hi = cfg.domain.height - largest.bounding_radius();
   const std::size_t n_base = g.size();
-  std::vector<Ellipsoid> shapes;
-  for (const double f : draw_size_factors(cfg.particles, cfg.particles.count, rng)) {
-    shapes.push_back(f == 1.0 ? shape : fill_ellipsoid(cfg.particles, f));
-  }
-  std::stable_sort(shapes.begin(), shapes.end(), [](const Ellipsoid& x, const Ellipsoid& y) {
+  std::vector<Shape> shapes = draw_fill(rng);
+  std::stable_sort(shapes.begin(), shapes.end(), [](const Shape& x, const Shape& y) {
     return x.bounding_radius() > y.bounding_radius();
   });
   add_random_fill(g, placer, shapes, cfg.particles.density, box, z_lo, z_hi, rng);
@@ -391,43 +389,35 @@ Grains make_initial_state(const Config& cfg) {
     g.sync_angmom_from_w();
     return g;
   }
-  if (cfg.particles.shape == GrainShape::Ellipsoid) return make_triaxial_state(cfg, box);
+  const ParticleParams& p = cfg.particles;
+  if (p.shape == GrainShape::Ellipsoid) {
+    // Triaxial grains of particles.axis_ratios, each scaled by its size factor.
+    const Ellipsoid shape = fill_ellipsoid(p);
+    return random_state(cfg, box, shape, largest_fill_grain(p), [&](Rng& rng) {
+      std::vector<Ellipsoid> shapes;
+      for (const double f : draw_size_factors(p, p.count, rng)) {
+        shapes.push_back(f == 1.0 ? shape : fill_ellipsoid(p, f));
+      }
+      return shapes;
+    });
+  }
   // The base layer is of reference grains (particles.equivalent_radius, particles.aspect_ratio);
-  // the fill's grains follow particles.size_distribution and particles.mixture_*, the largest
-  // (by bounding radius) placed first (docs/CONFIG.md).
-  const Spheroid shape =
-      Spheroid::from_equivalent_radius(cfg.particles.equivalent_radius, cfg.particles.aspect_ratio);
-  const Spheroid largest = largest_grain(cfg.particles);
-  Rng rng(cfg.run.seed);
-  Grains g;
-  SequentialPlacer placer(g, box, std::max(shape.bounding_radius(), largest.bounding_radius()),
-                          cfg.domain.height, static_cast<std::size_t>(cfg.particles.count));
-  double base_top = 0.0;
-  if (cfg.domain.base == BaseKind::RandomLayer) {
-    base_top = add_base_layer(g, placer, shape, cfg.particles.density, box, rng).top;
-  }
-  const double z_lo = base_top + largest.bounding_radius();
-  const double z_hi = cfg.domain.height - largest.bounding_radius();
-  const std::size_t n_base = g.size();
-  const std::vector<double> factors = draw_size_factors(cfg.particles, cfg.particles.count, rng);
-  const std::vector<bool> second = draw_mixture(cfg.particles, cfg.particles.count, rng);
-  std::vector<Spheroid> shapes;
-  shapes.reserve(factors.size());
-  for (std::size_t k = 0; k < factors.size(); ++k) {
-    const double alpha =
-        second[k] ? cfg.particles.mixture_aspect_ratio : cfg.particles.aspect_ratio;
-    shapes.push_back(factors[k] == 1.0 && !second[k]
-                         ? shape
-                         : Spheroid::from_equivalent_radius(
-                               cfg.particles.equivalent_radius * factors[k], alpha));
-  }
-  // Largest first (by bounding radius); the order among equal ones is the draw order.
-  std::stable_sort(shapes.begin(), shapes.end(), [](const Spheroid& x, const Spheroid& y) {
-    return x.bounding_radius() > y.bounding_radius();
+  // the fill's grains follow particles.size_distribution and particles.mixture_* (docs/CONFIG.md).
+  const Spheroid shape = Spheroid::from_equivalent_radius(p.equivalent_radius, p.aspect_ratio);
+  return random_state(cfg, box, shape, largest_grain(p), [&](Rng& rng) {
+    const std::vector<double> factors = draw_size_factors(p, p.count, rng);
+    const std::vector<bool> second = draw_mixture(p, p.count, rng);
+    std::vector<Spheroid> shapes;
+    shapes.reserve(factors.size());
+    for (std::size_t k = 0; k < factors.size(); ++k) {
+      const double alpha = second[k] ? p.mixture_aspect_ratio : p.aspect_ratio;
+      shapes.push_back(
+          factors[k] == 1.0 && !second[k]
+              ? shape
+              : Spheroid::from_equivalent_radius(p.equivalent_radius * factors[k], alpha));
+    }
+    return shapes;
   });
-  add_random_fill(g, placer, shapes, cfg.particles.density, box, z_lo, z_hi, rng);
-  number_bottom_up(g, n_base);
-  return g;
 }
 
 void number_bottom_up(Grains& g, std::size_t first) {

@@ -145,7 +145,7 @@ inline void require_spheroids(const Grains& g, const char* what) {
   if (g.has_triaxial()) {
     throw std::invalid_argument(std::string(what) +
                                 ": triaxial grains (a semi-axis c different from a) are not "
-                                "supported here yet (docs/PHYSICS.md, \"Triaxial ellipsoids\")");
+                                "supported here (docs/PHYSICS.md, \"Triaxial ellipsoids\")");
   }
 }
 
