@@ -7,6 +7,7 @@
 // domain, fluid solver failure), 128 + n stopped by signal n (SIGINT 130, SIGHUP 129, SIGTERM
 // 143) after writing a checkpoint.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <sys/prctl.h>
 #include <unistd.h>
 
@@ -341,9 +342,13 @@ int cmd_render(const std::string& dir, const std::string& config, int width, int
   }
   // The caption: the run's parameters, and its figures when the summary's slab is the one
   // drawn (with another slab from --config they would describe a different slab).
-  std::string caption =
-      fmt::format("alpha {:g}  mu {:g}  eta {:g} pa s", cfg.particles.aspect_ratio,
-                  cfg.contact.friction, cfg.fluid.viscosity);
+  // The grain shape: alpha of a spheroid, the axis ratios x:y:z of a triaxial ellipsoid.
+  const std::string shape_text =
+      cfg.particles.shape == GrainShape::Ellipsoid
+          ? fmt::format("axes {:g}", fmt::join(cfg.particles.axis_ratios, ":"))
+          : fmt::format("alpha {:g}", cfg.particles.aspect_ratio);
+  std::string caption = fmt::format("{}  mu {:g}  eta {:g} pa s", shape_text, cfg.contact.friction,
+                                    cfg.fluid.viscosity);
   const auto figure = [&](const char* key, const char* name, const char* spec) {
     if (j.contains(key) && j[key].is_number()) {
       caption += fmt::format(fmt::runtime(std::string("  {} ") + spec), name, j[key].get<double>());
