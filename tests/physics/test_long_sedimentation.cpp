@@ -13,10 +13,15 @@ using namespace sedpack;
 
 namespace {
 
+// `axis_ratios` non-empty: triaxial grains of those ratios (particles.shape = "ellipsoid").
 nlohmann::json sediment(double friction, const std::string& name, double alpha = 1.0,
-                        double viscosity = 0.5) {
+                        double viscosity = 0.5, const std::vector<double>& axis_ratios = {}) {
   Config c = load_config(std::string(SEDPACK_SOURCE_DIR) + "/examples/demo.toml");
   c.particles.aspect_ratio = alpha;
+  if (!axis_ratios.empty()) {
+    c.particles.shape = GrainShape::Ellipsoid;
+    c.particles.axis_ratios = axis_ratios;
+  }
   c.contact.friction = friction;
   c.fluid.viscosity = viscosity;
   c.domain.height = 0.07;
@@ -62,4 +67,21 @@ TEST(LongSedimentation, FrictionlessLensesSettleNearTheSpheroidDensityMaximum) {
   EXPECT_NEAR(j["contact_number"].get<double>(), 9.3, 0.7);
   // The lenses lean towards lying flat: their symmetry axes towards the vertical (chi < 0).
   EXPECT_LT(j["chi"].get<double>(), 0.0);
+}
+
+TEST(LongSedimentation, FrictionlessTriaxialEllipsoidsPackNearTheirJammingDensity) {
+  // Frictionless triaxial ellipsoids with semi-axes 0.8 : 1 : 1.25: jammed packings of these reach
+  // 0.735 (Donev et al., Science 2004, simulations) and 0.74 +- 0.005 in the core of an experiment
+  // (Man et al., Phys. Rev. Lett. 2005), denser than spheres (0.64), with fewer contacts than the
+  // isostatic 12 of a body with six degrees of freedom (Donev et al. 2007: hypostatic). One seed
+  // in the small box: 0.730 and Z = 10.56 measured (docs/REPRODUCTION.md, "Beyond the paper").
+  const auto j = sediment(0.0, "triaxial_mu0", 1.0, 0.05, {0.8, 1.0, 1.25});
+  EXPECT_NEAR(j["packing_fraction"].get<double>(), 0.735, 0.02);
+  EXPECT_GT(j["contact_number"].get<double>(), 9.5);
+  EXPECT_LT(j["contact_number"].get<double>(), 12.0);
+  // The grains lie on their shortest axis: body x towards the vertical (chi < 0), the longest,
+  // body z, towards the horizontal (chi > 0).
+  ASSERT_EQ(j["body_axes"].size(), 3U);
+  EXPECT_LT(j["body_axes"][0]["chi"].get<double>(), 0.0);
+  EXPECT_GT(j["body_axes"][2]["chi"].get<double>(), 0.0);
 }
