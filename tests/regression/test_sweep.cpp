@@ -3,6 +3,7 @@
 // without redoing finished cases, gives the same results.csv when sharded and collected, and
 // refuses bad sweep files before anything runs. The mean / standard-error table is checked
 // against values computed by hand.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -344,6 +345,46 @@ TEST_F(Sweep, RefusesACaseFolderHoldingAnotherConfig) {
     EXPECT_NE(std::string(e.what()).find(kDirs[2]), std::string::npos) << e.what();
   }
   EXPECT_FALSE(fs::exists(root / "out" / kDirs[0])) << "a case ran despite the error";
+  fs::remove_all(root);
+}
+
+// A finished case that stopped settled is the run of any limits it stopped before: kept when
+// only run.max_steps / run.max_time differ, refused when the new limit is below where it stopped.
+TEST_F(Sweep, ASettledCaseIsKeptWhenOnlyTheLimitsItStoppedBeforeDiffer) {
+  ASSERT_EQ(reference_rc_, kSweepOk);
+  const fs::path root = scratch("settled");
+  fs::create_directories(root / "out");
+  fs::copy(ref_out() / kDirs[2], root / "out" / kDirs[2], fs::copy_options::recursive);
+  // The reference case stopped at max_steps = 3000; as if it had settled at step 3000 instead.
+  const fs::path summary = root / "out" / kDirs[2] / "summary.json";
+  nlohmann::json j = nlohmann::json::parse(slurp(summary));
+  ASSERT_EQ(j["steps"].get<long>(), 3000);
+  j["stop_reason"] = "settled";
+  j["settled"] = true;
+  spit(summary, j.dump(2));
+  const auto before = fs::last_write_time(summary);
+  // Limits above where it stopped: kept (the other three cases run).
+  const fs::path longer = write_sweep(root, 3001, "\"run.max_time\" = 100.0\n");
+  ASSERT_EQ(run_sweep(options(longer, root / "out")), kSweepOk);
+  EXPECT_EQ(fs::last_write_time(summary), before) << "the settled case was run again";
+  // A step limit at the step it settled at, or a time limit within a step of it: refused.
+  for (const std::string& set :
+       {std::string("\"run.max_time\" = 100.0\n"),
+        fmt::format("\"run.max_time\" = {}\n",
+                    j["sim_time"].get<double>() + 0.5 * j["time_step"].get<double>())}) {
+    const int steps = set.find("100.0") != std::string::npos ? 3000 : 3001;
+    const fs::path other = write_sweep(root / "again", steps, set);
+    fs::remove_all(root / "again" / "out");
+    fs::create_directories(root / "again" / "out");
+    fs::copy(root / "out" / kDirs[2], root / "again" / "out" / kDirs[2],
+             fs::copy_options::recursive);
+    try {
+      run_sweep(options(other, root / "again" / "out"));
+      ADD_FAILURE() << "no error for " << set << " at " << steps << " steps";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("different config"), std::string::npos) << e.what();
+    }
+  }
   fs::remove_all(root);
 }
 

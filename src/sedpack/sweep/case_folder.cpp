@@ -37,7 +37,7 @@ void flatten_json(const json& j, const std::string& prefix, std::map<std::string
 /// A key absent from `have` agrees when `want` holds its default value: results written by a
 /// sedpack that did not have that key were made with the behaviour its default keeps.
 std::string first_difference(const json& have, const json& want, std::string& have_v,
-                             std::string& want_v) {
+                             std::string& want_v, bool limits_agree = false) {
   std::map<std::string, json> a, b, defaults;
   flatten_json(have, "", a);
   flatten_json(want, "", b);
@@ -47,6 +47,7 @@ std::string first_difference(const json& have, const json& want, std::string& ha
   for (const auto& [k, v] : b) keys.insert(k);
   for (const auto& k : keys) {
     if (ignored_in_comparison(k)) continue;
+    if (limits_agree && (k == "run.max_time" || k == "run.max_steps")) continue;
     const auto ia = a.find(k), ib = b.find(k);
     if (ia == a.end() && ib != b.end()) {
       const auto id = defaults.find(k);
@@ -75,6 +76,22 @@ bool summary_older_than_checkpoint(const fs::path& dir) {
   const auto summary = fs::last_write_time(dir / kSummary, e1);
   const auto checkpoint = fs::last_write_time(dir / kCheckpoint, e2);
   return !e1 && !e2 && summary + kSupersededMargin < checkpoint;
+}
+
+/// A finished run that stopped settled before either of `want`'s limits (run.max_time,
+/// run.max_steps) is the run those limits give: the stop criterion ends both at the same step.
+/// Such a folder is reused when only the limits differ (a sweep that raises run.max_time for
+/// the cases that did not settle keeps the ones that did).
+bool settled_within_limits(const json& summary, const Config& want) {
+  const auto number = [&](const char* key) {
+    return summary.contains(key) && summary[key].is_number() ? summary[key].get<double>() : -1.0;
+  };
+  if (!summary.contains("stop_reason") || summary["stop_reason"] != "settled") return false;
+  const double t = number("sim_time"), dt = number("time_step"), steps = number("steps");
+  if (t < 0.0 || dt <= 0.0 || steps < 0.0) return false;
+  // The run loop stops at max_time once t >= max_time - dt / 2; a margin of a whole step.
+  if (!(t < want.run.max_time - dt)) return false;
+  return want.run.max_steps == 0 || steps < static_cast<double>(want.run.max_steps);
 }
 
 }  // namespace
@@ -116,7 +133,8 @@ CaseState inspect_case(const fs::path& dir, const Config& want) {
     const auto s = read_summary(dir, &error);
     if (!s) throw ConfigError(error);
     if (s->contains("config")) {
-      const std::string key = first_difference((*s)["config"], want_j, have_v, want_v);
+      const std::string key =
+          first_difference((*s)["config"], want_j, have_v, want_v, settled_within_limits(*s, want));
       if (!key.empty()) refuse("results", key);
     }
     return CaseState::Done;
