@@ -3,7 +3,9 @@
 // presets keep the reduced setup that docs/REPRODUCTION.md measured.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -42,6 +44,30 @@ TEST(Examples, EverySweepPlansItsCases) {
     SweepPlan plan;
     ASSERT_NO_THROW(plan = load_sweep(f, fs::temp_directory_path() / "sedpack_examples_plan")) << f;
     EXPECT_FALSE(plan.cases.empty()) << f;
+  }
+}
+
+// The Phi_SLP study's three presets share one folder without sharing a case, and the bed-height
+// check's 5.4 cm cases are study cases: the same folder name and the same physics but for
+// run.max_time (kept when they settled before it: docs/SWEEP.md).
+TEST(Examples, StudyPresetsShareTheirFolderAndHoldTheBedHeightCases) {
+  const auto plan = [](const char* name) { return load_sweep(kExamples / "sweeps" / name); };
+  const SweepPlan mu1000 = plan("slp.toml"), mu0 = plan("slp_mu0.toml"),
+                  mu10000 = plan("slp_mu10000.toml"), bed = plan("slp_bed_54.toml");
+  EXPECT_EQ(mu1000.out, mu0.out);
+  EXPECT_EQ(mu1000.out, mu10000.out);
+  EXPECT_EQ(mu1000.cases.size() + mu0.cases.size() + mu10000.cases.size(), 128U + 64U + 12U);
+  std::set<std::string> names;
+  for (const SweepPlan* p : {&mu1000, &mu0, &mu10000}) {
+    for (const auto& c : p->cases) EXPECT_TRUE(names.insert(c.dir_name).second) << c.dir_name;
+  }
+  for (const auto& b : bed.cases) {
+    const auto it = std::find_if(mu1000.cases.begin(), mu1000.cases.end(),
+                                 [&](const SweepCase& c) { return c.dir_name == b.dir_name; });
+    ASSERT_NE(it, mu1000.cases.end()) << b.dir_name << " is not a study case";
+    Config study = it->config;
+    study.run.max_time = b.config.run.max_time;
+    EXPECT_EQ(config_to_json(study), config_to_json(b.config)) << b.dir_name;
   }
 }
 
