@@ -7,6 +7,8 @@
 //   Scaling/grains:N/threads:T    the same bed tiled laterally (nx x ny copies in a box nx w by
 //                                 ny w: 1x1, 5x2, 10x10 for 1e3, 1e4, 1e5 grains). The bed is
 //                                 periodic, so every copy has the same contacts as the original.
+//   BedEllipsoidShape/threads:T   the bed of Bed stepped by the engine of triaxial grains
+//                                 (EllipsoidShape: 3x3 solver, no separation certificates).
 //   Fall/threads:T                the random fill of case (a) falling (no contacts yet).
 //   BedPairs/narrow_x2            the narrow phase as the engine runs it: two solves at a time
 //                                 through the two-lane solver, the early exit on.
@@ -29,7 +31,8 @@
 // zeroed in the cached file.
 //
 // BedFile/threads:T (only with --bed_file=particles.csv --bed_config=config.toml): the same
-// timing from any settled packing and its config, e.g. a quick-sweep case at alpha = 0.3.
+// timing from any settled packing and its config, e.g. a quick-sweep case at alpha = 0.3; a packing
+// of triaxial grains (column c) is stepped by their engine (EllipsoidShape).
 //
 // --fingerprint prints a hash of the state after fixed steps (1 and 2 threads) from the cached
 // bed and from a fresh random fill: the bitwise check used while optimising the engine.
@@ -58,6 +61,9 @@ namespace fs = std::filesystem;
 namespace {
 
 using TimedEngine = Engine<LinearSpringDashpot, QuiescentFluid, PhaseTimers>;
+/// The engine of triaxial grains (EllipsoidShape), timed the same way.
+using TimedEllipsoidEngine =
+    Engine<LinearSpringDashpot, QuiescentFluid, PhaseTimers, EllipsoidShape>;
 
 fs::path g_cache_dir = "cache";
 fs::path g_bed_file, g_bed_config;  // --bed_file / --bed_config (the BedFile benchmark)
@@ -176,7 +182,8 @@ long resident_bytes() {
 constexpr int kWarmupSteps = 500;  // loads the tangential springs and warms PW (not timed)
 
 /// The untimed warm-up, then the timed steps; returns the neighbour-list builds in the timed steps.
-std::int64_t warm_up_and_time(benchmark::State& state, TimedEngine& e, int warmup) {
+template <class E>
+std::int64_t warm_up_and_time(benchmark::State& state, E& e, int warmup) {
   e.refresh_forces();
   for (int k = 0; k < warmup; ++k) e.step();
   e.reset_phase_timers();
@@ -189,7 +196,8 @@ std::int64_t warm_up_and_time(benchmark::State& state, TimedEngine& e, int warmu
 
 /// The counters of every engine benchmark: throughput, candidate pairs and the time per step of
 /// each phase; with `bed`, also the grain count and the contacts per grain.
-void report(benchmark::State& state, TimedEngine& e, double n, bool bed) {
+template <class E>
+void report(benchmark::State& state, E& e, double n, bool bed) {
   const double steps = static_cast<double>(state.iterations());
   state.counters["grain_steps/s"] =
       benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate);
@@ -205,6 +213,7 @@ void report(benchmark::State& state, TimedEngine& e, double n, bool bed) {
   }
 }
 
+template <class E = TimedEngine>
 void run_bed(benchmark::State& state, int nx, int ny, int warmup = kWarmupSteps) {
   const int threads = static_cast<int>(state.range(1));
   omp_set_num_threads(threads);
@@ -216,7 +225,7 @@ void run_bed(benchmark::State& state, int nx, int ny, int warmup = kWarmupSteps)
   const double dt = bed_dt(g, c);
   EngineSettings s = make_engine_settings(c, dt);
   s.box = PeriodicXY{nx * c.domain.width, ny * c.domain.width};
-  TimedEngine e(std::move(g), s, make_contact_law(c), QuiescentFluid(c.fluid.density, s.gravity));
+  E e(std::move(g), s, make_contact_law(c), QuiescentFluid(c.fluid.density, s.gravity));
   const std::int64_t builds = warm_up_and_time(state, e, warmup);
   const long rss1 = resident_bytes();
   report(state, e, n, true);
@@ -226,6 +235,13 @@ void run_bed(benchmark::State& state, int nx, int ny, int warmup = kWarmupSteps)
 
 void BM_Bed(benchmark::State& state) {
   run_bed(state, 1, 1);
+}
+
+/// The same bed stepped by the engine of triaxial grains (its spheroids through the 3x3 solver,
+/// the floor by the support point, no separation certificates): what the general shape path
+/// costs against the spheroids' on one and the same state.
+void BM_BedEllipsoidShape(benchmark::State& state) {
+  run_bed<TimedEllipsoidEngine>(state, 1, 1);
 }
 
 void BM_Scaling(benchmark::State& state) {
@@ -404,14 +420,28 @@ void BM_BedFile(benchmark::State& state) {
   g.sync_angmom_from_w();
   const auto n = static_cast<double>(g.size());
   const double dt = bed_dt(g, c);
-  TimedEngine e(std::move(g), make_engine_settings(c, dt), make_contact_law(c),
-                QuiescentFluid(c.fluid.density, Vec3(0.0, 0.0, -c.fluid.gravity)));
-  warm_up_and_time(state, e, kWarmupSteps);
-  report(state, e, n, true);
+  const auto time_it = [&](auto e) {
+    warm_up_and_time(state, e, kWarmupSteps);
+    report(state, e, n, true);
+  };
+  const QuiescentFluid fluid(c.fluid.density, Vec3(0.0, 0.0, -c.fluid.gravity));
+  if (g.has_triaxial()) {  // a packing of triaxial grains: their engine
+    time_it(TimedEllipsoidEngine(std::move(g), make_engine_settings(c, dt), make_contact_law(c),
+                                 fluid));
+  } else {
+    time_it(TimedEngine(std::move(g), make_engine_settings(c, dt), make_contact_law(c), fluid));
+  }
 }
 
 BENCHMARK(BM_Bed)
     ->Name("Bed")
+    ->ArgsProduct({{1000}, {1, 2}})
+    ->ArgNames({"grains", "threads"})
+    ->Iterations(4000)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_BedEllipsoidShape)
+    ->Name("BedEllipsoidShape")
     ->ArgsProduct({{1000}, {1, 2}})
     ->ArgNames({"grains", "threads"})
     ->Iterations(4000)
