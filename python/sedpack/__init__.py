@@ -237,7 +237,8 @@ class Result:
     """A run folder, loaded (sedpack.load or sedpack.run). Arrays are numpy, SI units:
 
     ids (N,), positions (N, 3), quaternions (N, 4) as (w, x, y, z) body -> lab, semi_axes (N, 3)
-    as (a, a, b) with b along the body z axis, axes (N, 3) the symmetry axis in the lab frame,
+    along body x, y, z: (a, a, b) for a spheroid, b along its symmetry axis, and (a, c, b) for a
+    triaxial grain (particles.csv's column c), axes (N, 3) the body z axis in the lab frame,
     velocities (N, 3), angular_velocities (N, 3) (lab frame), fixed (N,) bool; contacts
     (Contacts); summary (dict, summary.json), series and profile (structured arrays with the
     columns of series.csv and profile.csv); config (Config). Shortcuts: packing_fraction,
@@ -259,7 +260,9 @@ class Result:
         self.velocities = np.column_stack([_column(p, c) for c in ("vx", "vy", "vz")])
         self.angular_velocities = np.column_stack([_column(p, c) for c in ("wx", "wy", "wz")])
         a, b = _column(p, "a"), _column(p, "b")
-        self.semi_axes = np.column_stack([a, a, b])
+        # Column c (body y) is there when some grain is triaxial; a spheroid's c is its a.
+        c = _column(p, "c") if "c" in p.dtype.names else a
+        self.semi_axes = np.column_stack([a, c, b])
         self.fixed = _column(p, "fixed", np.int64) == 1
         self.axes = _rotate_z(self.quaternions)
         c = d / "contacts.csv"
@@ -384,17 +387,24 @@ def _state_csv(positions, quaternions, semi_axes, fixed=None, ids=None):
     q = np.asarray(quaternions, dtype=float).reshape(n, 4)
     s = np.asarray(semi_axes, dtype=float)
     if s.ndim == 2 and s.shape[1] == 3:
-        a, b = s[:, 0], s[:, 2]
+        a, c, b = s[:, 0], s[:, 1], s[:, 2]
     elif s.ndim == 2 and s.shape[1] == 2:
         a, b = s[:, 0], s[:, 1]
+        c = a
     else:
-        raise InputError("semi_axes must be (N, 3) as (a, a, b) or (N, 2) as (a, b)")
+        raise InputError("semi_axes must be (N, 3) as (a, c, b) along body x, y, z or (N, 2) as "
+                         "(a, b) for spheroids")
+    triaxial = bool(np.any(c != a))
     f = np.zeros(n, dtype=int) if fixed is None else np.asarray(fixed).astype(int).reshape(n)
     i = np.arange(n) if ids is None else np.asarray(ids, dtype=np.int64).reshape(n)
-    lines = [",".join(_CSV_COLUMNS)]
+    columns = list(_CSV_COLUMNS)
+    if triaxial:  # column c after b (docs/FORMATS.md)
+        columns.insert(columns.index("b") + 1, "c")
+    lines = [",".join(columns)]
     for k in range(n):
+        axes = [a[k], b[k], c[k]] if triaxial else [a[k], b[k]]
         row = [str(int(i[k]))] + [repr(float(v)) for v in (*x[k], *q[k])] + ["0"] * 6 + \
-              [repr(float(a[k])), repr(float(b[k])), str(int(f[k]))]
+              [repr(float(v)) for v in axes] + [str(int(f[k]))]
         lines.append(",".join(row))
     return "\n".join(lines) + "\n"
 
@@ -406,7 +416,8 @@ def analyze(source=None, config=None, set=None, *, positions=None, quaternions=N
     bed_top, n_particles, n_in_slab, histograms.
 
     source: a run folder, a particles.csv path or a Result; or leave it out and give arrays
-    (positions (N, 3), quaternions (N, 4) as w, x, y, z, semi_axes (N, 3) or (N, 2), fixed (N,)).
+    (positions (N, 3), quaternions (N, 4) as w, x, y, z, semi_axes (N, 3) as (a, c, b) along body
+    x, y, z or (N, 2) as a spheroid's (a, b), fixed (N,)).
     config: the state's config (default: config.toml beside the CSV; needed for arrays, for the
     box width and the analysis keys); set: overrides, e.g. {"analysis.slab": [0.01, 0.03]}.
     """

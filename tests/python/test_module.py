@@ -143,6 +143,24 @@ def test_analyze_reproduces_the_runs_summary_from_a_folder_and_from_arrays(tiny,
     assert py_an["slab"] == [0.004, 0.012]
 
 
+def test_triaxial_grains_load_with_their_three_semi_axes_and_analyze_from_arrays(tiny, tmp_path):
+    # A short triaxial run (particles.shape = "ellipsoid"): semi_axes holds (a, c, b) from the
+    # columns a, c, b of particles.csv, and analyze() of those arrays writes column c, so it
+    # reproduces the run's summary, per-axis order included.
+    sets = {"particles.shape": "ellipsoid", "particles.axis_ratios": [0.8, 1.0, 1.25]}
+    res = sedpack.run(sedpack.Config(tiny, set=sets), out=tmp_path / "t")
+    text = (tmp_path / "t" / "particles.csv").read_text().splitlines()
+    header = text[0].split(",")
+    assert header[14:18] == ["a", "b", "c", "fixed"]
+    first = text[1].split(",")
+    assert res.semi_axes[0].tolist() == [float(first[14]), float(first[16]), float(first[15])]
+    assert np.all(res.semi_axes[:, 0] < res.semi_axes[:, 1])  # 0.8 : 1 along x : y
+    a = sedpack.analyze(positions=res.positions, quaternions=res.quaternions,
+                        semi_axes=res.semi_axes, fixed=res.fixed, ids=res.ids, config=res.config)
+    for k in ("packing_fraction", "contact_number", "chi", "s2", "body_axes"):
+        assert a[k] == res.summary[k], k
+
+
 def test_a_bad_state_is_refused_naming_the_row(tiny, tmp_path):
     res = sedpack.run(tiny, out=tmp_path / "r")
     q = res.quaternions.copy()
