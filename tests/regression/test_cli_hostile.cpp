@@ -145,6 +145,30 @@ TEST(Hostile, CsvGrainsOutsideTheBoxTooFastOrOverlappingAreRefusedNamingTheGrain
   }
 }
 
+// Triaxial grains (column c) are held to their shortest semi-axis: two grains with semi-axes
+// a = 2 mm (x), c = 3 mm (y), b = 1 mm (z) stacked along z overlapping by 0.6 mm, 60 % of the
+// shortest (above the 50 % limit) but 30 % of a, are refused; by 0.4 mm they run (on the engine
+// of triaxial grains).
+TEST(Hostile, TriaxialCsvOverlapIsMeasuredAgainstTheShortestSemiAxis) {
+  TempDir tmp;
+  for (const double overlap : {0.0006, 0.0004}) {
+    const fs::path csv = tmp / fmt::format("tri{}.csv", overlap);
+    const fs::path cfg = tmp / fmt::format("tri{}.toml", overlap);
+    write_text(csv, fmt::format("id,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,a,b,c,fixed\n"
+                                "0,0.0075,0.0075,0.0012,1,0,0,0,0,0,0,0,0,0,0.002,0.001,0.003,0\n"
+                                "1,0.0075,0.0075,{},1,0,0,0,0,0,0,0,0,0,0.002,0.001,0.003,0\n",
+                                0.0012 + 0.002 - overlap));
+    write_text(cfg, csv_config(csv, 0.015));
+    const Outcome r = sedpack(tmp, {"run", cfg.string(), "--out", (tmp / "out").string(), "-q"});
+    if (overlap > 0.0005) {
+      EXPECT_EQ(r.code, 2) << r.err;
+      EXPECT_TRUE(contains(r.err, "grain id 0 overlaps grain id 1 by 0.0006 m, 60.0 %")) << r.err;
+    } else {
+      EXPECT_EQ(r.code, 0) << r.err;
+    }
+  }
+}
+
 TEST(Hostile, ValidCsvStatesAreAccepted) {
   // A fixed sphere half buried in the floor (a rough floor), and two mobile spheres overlapping
   // by 20 % of their radius (below the engine's runaway limit of 50 %: soft packings do that).

@@ -318,8 +318,11 @@ void validate_initial_state(const Grains& g, const Config& cfg, const std::strin
   const PeriodicXY box{w, w};
   for (const ContactRecord& c : find_contacts(g, box, k_n)) {
     const auto i = static_cast<std::size_t>(c.i);
-    const double a =
-        c.j < 0 ? g.shape[i].a : std::min(g.shape[i].a, g.shape[static_cast<std::size_t>(c.j)].a);
+    // A spheroid's a; a triaxial grain's shortest semi-axis.
+    const auto minor = [&g](std::size_t k) {
+      return g.is_triaxial(k) ? g.ellipsoid(k).inscribed_radius() : g.shape[k].a;
+    };
+    const double a = c.j < 0 ? minor(i) : std::min(minor(i), minor(static_cast<std::size_t>(c.j)));
     if (c.overlap > kMaxInitialOverlap * a) {
       throw SetupError(
           fmt::format("{}: grain id {} overlaps {} by {:.4g} m, {:.1f} % of the minor semi-axis "
