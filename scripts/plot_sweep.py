@@ -15,6 +15,8 @@ When the sweep does not vary alpha, Figures 2-4 put the first swept key that it 
 axis instead. With --y, only one figure: FIGURE (a column of results_mean.csv without _mean,
 e.g. packing_fraction, chi, s2) against the swept key --x (default: as Figures 2-4), one curve
 per value of --curves and of every other swept key, named FIGURE_vs_X[_by_CURVES].
+A swept key whose values are not numbers (a list such as particles.axis_ratios) puts its
+values side by side on the x axis, in the table's order, each labelled by its value.
 Error bars are standard errors over seeds. Line style and marker tell mu apart (mu = 0 dashed,
 open circles; mu = 1000 solid, filled squares), colour tells eta apart. Keys that the sweep did
 not vary (e.g. only one mu) are taken from a case's summary.json config. With several mu values
@@ -69,6 +71,14 @@ def number(text):
         raise InputError(f"not a number: '{text}'") from e
 
 
+def is_number(text):
+    try:
+        float(text)
+        return True
+    except (TypeError, ValueError):
+        return False
+
+
 def fixed_values(out):
     """Values of alpha, mu and eta from a case's config, for the keys the sweep did not vary."""
     key_path = {ALPHA: ("particles", "aspect_ratio"), MU: ("contact", "friction"),
@@ -105,6 +115,23 @@ class Sweep:
         self.extra = [k for k in self.swept if k not in (ALPHA, MU, ETA, SEED, self.x)]
         self.mus = sorted({number(r[MU]) for r in self.mean})
         self.etas = sorted({number(r[ETA]) for r in self.mean})
+        # Swept keys whose values are not numbers (a list such as particles.axis_ratios, a
+        # string): placed at 0, 1, 2, ... in the order of results_mean.csv, labelled by value.
+        self.categories = {}
+        for k in self.swept:
+            labels = list(dict.fromkeys(r[k] for r in self.mean))
+            if any(not is_number(v) for v in labels):
+                self.categories[k] = {v: float(n) for n, v in enumerate(labels)}
+
+    def xval(self, key, text):
+        """Where a value of the swept key goes on an x axis."""
+        return self.categories[key][text] if key in self.categories else number(text)
+
+    def label_axis(self, ax, key):
+        """Tick labels for a key placed by category."""
+        if key in self.categories:
+            ax.set_xticks(list(self.categories[key].values()))
+            ax.set_xticklabels(list(self.categories[key].keys()))
 
     def curves(self, mu):
         """{(eta, extras): rows sorted by x} for one friction coefficient (eta is NaN when it is
@@ -117,7 +144,7 @@ class Sweep:
             key = (eta, tuple(r[k] for k in self.extra))
             out.setdefault(key, []).append(r)
         for rows in out.values():
-            rows.sort(key=lambda r: number(r[self.x]))
+            rows.sort(key=lambda r: self.xval(self.x, r[self.x]))
         return dict(sorted(out.items(), key=lambda kv: (str(kv[0][0]), kv[0][1])))
 
 
@@ -183,8 +210,8 @@ def plot_vs_alpha(sweep, figure, ylabel, mus, title):
     for mu in mus:
         style = mu_style(mu, sweep.mus)
         for (eta, extras), rows in sweep.curves(mu).items():
-            pts = [(number(r[sweep.x]), number(r[f"{figure}_mean"]), number(r[f"{figure}_sem"]))
-                   for r in rows]
+            pts = [(sweep.xval(sweep.x, r[sweep.x]), number(r[f"{figure}_mean"]),
+                    number(r[f"{figure}_sem"])) for r in rows]
             pts = [p for p in pts if not math.isnan(p[1])]
             if not pts:
                 continue
@@ -196,6 +223,7 @@ def plot_vs_alpha(sweep, figure, ylabel, mus, title):
                         label=label or None, **style)
             drawn += 1
     ax.set_xlabel(axis_label(sweep.x))
+    sweep.label_axis(ax, sweep.x)
     if sweep.x == ETA and len({v for v in sweep.etas if v > 0}) > 1:
         ax.set_xscale("log" if min(sweep.etas) > 0 else "symlog", **(
             {} if min(sweep.etas) > 0 else {"linthresh": min(v for v in sweep.etas if v > 0)}))
@@ -225,8 +253,8 @@ def plot_any(sweep, x, y, curves):
         groups.setdefault(tuple(r[k] for k in split), []).append(r)
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     for n, (values, rows) in enumerate(sorted(groups.items())):
-        rows.sort(key=lambda r: number(r[x]))
-        pts = [(number(r[x]), number(r[f"{y}_mean"]), number(r[f"{y}_sem"])) for r in rows]
+        rows.sort(key=lambda r: sweep.xval(x, r[x]))
+        pts = [(sweep.xval(x, r[x]), number(r[f"{y}_mean"]), number(r[f"{y}_sem"])) for r in rows]
         pts = [p for p in pts if not math.isnan(p[1])]
         if not pts:
             continue
@@ -235,6 +263,7 @@ def plot_any(sweep, x, y, curves):
         label = ", ".join(f"{k} = {v}" for k, v in zip(split, values))
         ax.errorbar(xs, ys, yerr=es, marker="os^Dv"[n % 5], capsize=3, label=label or None)
     ax.set_xlabel(axis_label(x))
+    sweep.label_axis(ax, x)
     ax.set_ylabel(y.replace("_", " "))
     ax.set_title(f"{y.replace('_', ' ')} against {x}")
     ax.grid(True, alpha=0.3)

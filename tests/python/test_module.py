@@ -326,6 +326,32 @@ def test_plot_sweep_puts_the_swept_key_on_the_x_axis_and_names_files_by_what_the
     assert r.returncode == 2 and "not a swept key" in r.stderr
 
 
+def test_plot_sweep_places_list_values_by_category(tmp_path):
+    """A sweep over particles.axis_ratios (values that are lists): each value at its own place
+    on the x axis, in the table's order, labelled by the value."""
+    (tmp_path / "results_mean.csv").write_text(
+        "particles.axis_ratios,contact.friction,n_seeds,packing_fraction_mean,"
+        "packing_fraction_sem,contact_number_mean,contact_number_sem,chi_mean,chi_sem\n"
+        "\"[0.8, 1, 1.25]\",0,2,0.73,0.004,10.5,0.1,0.3,0.02\n"
+        "\"[0.6, 1, 1.5]\",0,2,0.71,0.005,10.1,0.1,0.4,0.02\n")
+    (tmp_path / "results.csv").write_text(
+        "particles.axis_ratios,contact.friction,packing_fraction,chi,case\n"
+        "\"[0.8, 1, 1.25]\",0,0.73,0.3,a\n\"[0.6, 1, 1.5]\",0,0.71,0.4,b\n")
+    mod = _plot_sweep_module()
+    sweep = mod.Sweep(str(tmp_path))
+    assert sweep.x == "particles.axis_ratios"
+    fig, drawn = mod.plot_vs_alpha(sweep, "packing_fraction", "Phi", sweep.mus, "t")
+    ax = fig.axes[0]
+    assert drawn == 1
+    assert ax.lines[0].get_xdata().tolist() == [0.0, 1.0]
+    assert ax.lines[0].get_ydata().tolist() == [0.73, 0.71]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["[0.8, 1, 1.25]", "[0.6, 1, 1.5]"]
+    r = subprocess.run(["/usr/bin/python3", mod.__file__, str(tmp_path)], capture_output=True,
+                       text=True)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "fig2_packing_fraction.png").is_file()
+
+
 def test_key_table_is_the_cli_key_table():
     """sedpack.config_key_docs() is the table `sedpack keys --markdown` prints (docs/CONFIG.md),
     and each row's default is the default Config's value."""
