@@ -460,18 +460,21 @@ TEST(Config, ShapeKeysAreCheckedTogether) {
   const std::string tri = p + "shape = \"ellipsoid\"\n";
   EXPECT_EQ(error_of(tri + "axis_ratios = [0.8, 1.0, 1.25]\n"), "");
   EXPECT_EQ(error_of(p + "axis_ratios = [0.8, 1.0, 1.25]\n"),
-            "t.toml: particles.axis_ratios has no effect with particles.shape = \"spheroid\" (it "
+            "t.toml:2: particles.axis_ratios has no effect with particles.shape = \"spheroid\" (it "
             "is for \"ellipsoid\"; a spheroid's shape is particles.aspect_ratio)");
   EXPECT_EQ(error_of(tri),
-            "t.toml: particles.shape = \"ellipsoid\" needs particles.axis_ratios = [x, y, z], "
+            "t.toml:2: particles.shape = \"ellipsoid\" needs particles.axis_ratios = [x, y, z], "
             "three numbers (got 0)");
   EXPECT_NE(error_of(tri + "axis_ratios = [1.0, 2.0]\n").find("three numbers (got 2)"),
             std::string::npos);
   EXPECT_EQ(error_of(tri + "axis_ratios = [1.0, 0.0, 2.0]\n"),
             "t.toml:3: particles.axis_ratios[1] = 0 is out of range (0, inf)");
-  EXPECT_NE(error_of(tri + "axis_ratios = [0.5, 1.0, 2.6]\n")
-                .find("the largest is 5.2 times the smallest, at most 5 allowed"),
-            std::string::npos);
+  EXPECT_EQ(error_of(tri + "axis_ratios = [0.5, 1.0, 2.6]\n")
+                .rfind("t.toml:3: particles.axis_ratios = [0.5, 1, 2.6]: the largest is 5.2 times "
+                       "the smallest, at most 5 allowed",
+                       0),
+            0U)
+      << "the message names where the ratios were set";
   EXPECT_EQ(error_of(tri + "axis_ratios = [0.5, 1.0, 2.5]\n"), "");
   EXPECT_NE(error_of(tri + "axis_ratios = [0.8, 1.0, 1.25]\nmixture_fraction = 0.5\n")
                 .find("particles.mixture_fraction > 0 is for spheroids"),

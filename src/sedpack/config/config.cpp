@@ -443,9 +443,10 @@ void check_grain_shape(const Config& c, const Site& site) {
   }
 }
 
-void cross_check(const Config& c, const Site& site) {
+// `shape_site`: where the grain-shape keys were set (their checks name that place).
+void cross_check(const Config& c, const Site& site, const Site& shape_site) {
   check_size_distribution(c.particles, site);
-  check_grain_shape(c, site);
+  check_grain_shape(c, shape_site);
   // The largest grain the fill can hold (the reference grain when monodisperse): it sets the
   // periodic width, the fill height and the contact plausibility checks below.
   const LargestGrain shape = largest_grain_of(c.particles);
@@ -592,7 +593,9 @@ Config parse_config(std::string_view toml_text, const std::string& source_name,
     sites[o.key] = o.site;
   }
 
-  cross_check(config, site_for(sites, {"domain.width"}, Site{source_name, base}));
+  const Site whole{source_name, base};
+  cross_check(config, site_for(sites, {"domain.width"}, whole),
+              site_for(sites, {"particles.axis_ratios", "particles.shape"}, whole));
   return config;
 }
 
@@ -616,7 +619,7 @@ void apply_override(Config& config, const std::string& key_equals_value) {
   const Override o = parse_override(key_equals_value);
   Config updated = config;
   apply_key(updated, o.key, o.value(), o.site);
-  cross_check(updated, o.site);
+  cross_check(updated, o.site, o.site);
   config = std::move(updated);
 }
 
