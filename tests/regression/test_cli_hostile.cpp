@@ -284,6 +284,27 @@ fs::path finished_run(const TempDir& tmp, const std::string& name, long steps = 
   return out;
 }
 
+// The fuzzer's checkpoint seeds (fuzz/corpus/fuzz_checkpoint/) are in this build's format: the
+// good ones parse (so that the fuzzer starts past the format check and reaches the parser), the
+// bad_* ones are refused. A format change without `fuzz/make_checkpoint_seeds.sh` fails here.
+TEST(Hostile, TheCheckpointSeedCorpusIsInThisBuildsFormat) {
+  const fs::path corpus = fs::path(SEDPACK_SOURCE_DIR) / "fuzz" / "corpus" / "fuzz_checkpoint";
+  int good = 0, bad = 0;
+  for (const auto& e : fs::directory_iterator(corpus)) {
+    const std::string name = e.path().filename().string();
+    const std::string bytes = slurp(e.path());
+    if (name.rfind("bad_", 0) == 0) {
+      EXPECT_THROW(check_checkpoint(bytes, name, true), InputError) << name;
+      ++bad;
+    } else {
+      EXPECT_NO_THROW(check_checkpoint(bytes, name, true)) << name;
+      ++good;
+    }
+  }
+  EXPECT_GE(good, 4);
+  EXPECT_GE(bad, 6);
+}
+
 TEST(Hostile, EveryCorruptionOfACheckpointIsRefusedBeforeItIsUsed) {
   TempDir tmp;
   const fs::path run = finished_run(tmp, "run");

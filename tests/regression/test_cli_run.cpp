@@ -52,7 +52,7 @@ TEST(CliRun, WritesEveryOutputWithTheSpecHeadersAndSummaryKeys) {
   for (const char* key :
        {"packing_fraction", "contact_number", "contact_number_no_rattlers", "chi", "s2", "qzz",
         "bed_bottom", "bed_top", "slab", "n_particles", "n_in_slab", "settled", "sim_time", "steps",
-        "time_step", "wall_seconds", "threads", "config"}) {
+        "time_step", "wall_seconds", "threads", "compaction_per_doubling", "config"}) {
     EXPECT_TRUE(j.contains(key)) << "summary.json lacks " << key;
   }
   EXPECT_EQ(j["steps"].get<long>(), 1000);
@@ -71,7 +71,30 @@ TEST(CliRun, WritesEveryOutputWithTheSpecHeadersAndSummaryKeys) {
   EXPECT_EQ(first_line(out / "profile.csv"), "z_lo,z_hi,phi,n_centres,contact_number,chi");
   EXPECT_EQ(first_line(out / "series.csv"),
             "t,kinetic_energy,max_speed,contacts,settled_grains,max_overlap_ratio,pair_list_builds,"
-            "asleep_grains");
+            "asleep_grains,mean_height");
+  // The compaction projection of summary.json, recomputed from series.csv by the rule of
+  // docs/PHYSICS.md section 11, "Compaction": the last row t, the latest row t_old <= 0.9 t.
+  {
+    const auto rows = lines_of(out / "series.csv");
+    std::vector<std::pair<double, double>> th;  // (t, mean_height)
+    for (std::size_t r = 1; r < rows.size(); ++r) {
+      std::stringstream ss(rows[r]);
+      std::vector<std::string> f;
+      for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+      th.emplace_back(std::stod(f.at(0)), std::stod(f.at(8)));
+    }
+    ASSERT_GE(th.size(), 3u);
+    const auto [t, h] = th.back();
+    std::pair<double, double> old{0.0, 0.0};
+    for (const auto& row : th) {
+      if (row.first > 0.0 && row.first <= 0.9 * t) old = row;
+    }
+    ASSERT_GT(old.first, 0.0);
+    EXPECT_GT(h, 0.0);
+    const double p = std::abs(old.second - h) / h * std::log(2.0) / std::log(t / old.first);
+    EXPECT_NEAR(j["compaction_per_doubling"].get<double>(), p, 1e-12 * p + 1e-300);
+    EXPECT_GT(p, 0.0);  // 1000 steps into the fall: the grains are moving
+  }
   // Every grain, base layer included, one row each.
   const long n_total = j["n_grains_total"].get<long>();
   EXPECT_GT(n_total, 30);
@@ -227,6 +250,9 @@ TEST(CliRun, ResumeEqualsAnUninterruptedRunBitwise) {
   EXPECT_EQ(read_json(tmp / "split" / "summary.json")["steps"].get<long>(), 2 * n);
   EXPECT_GT(series_max(tmp / "whole" / "series.csv", "contacts"), 100)
       << "the grains never collided";
+  // The compaction window travels in the checkpoint: the same projection, to the bit.
+  EXPECT_EQ(read_json(tmp / "whole" / "summary.json")["compaction_per_doubling"].get<double>(),
+            read_json(tmp / "split" / "summary.json")["compaction_per_doubling"].get<double>());
   EXPECT_EQ(slurp(tmp / "whole" / "particles.csv"), slurp(tmp / "split" / "particles.csv"));
   EXPECT_EQ(slurp(tmp / "whole" / "series.csv"), slurp(tmp / "split" / "series.csv"));
   EXPECT_EQ(slurp(tmp / "whole" / "contacts.csv"), slurp(tmp / "split" / "contacts.csv"));

@@ -414,6 +414,12 @@ std::vector<KeySpec> build_table() {
                                                 "sedpack choice"));
   t.push_back(number<&C::run, &R::settle_time>("run.settle_time", "s", kPositive,
                                                "… all at once, for this long", "sedpack choice"));
+  t.push_back(number<&C::run, &R::settle_compaction>(
+      "run.settle_compaction", "", kNonNegative,
+      "… and, when > 0, the mean height of the mobile grains projected to fall by less than this "
+      "fraction over a doubling of the simulated time (docs/PHYSICS.md section 11, "
+      "\"Compaction\"); 0 = off",
+      "sedpack choice: a frictionless bed creeps below run.settle_speed"));
   t.push_back(number<&C::run, &R::checkpoint_interval>(
       "run.checkpoint_interval", "s (wall)", kPositive, "wall-clock time between checkpoints",
       "sedpack choice"));

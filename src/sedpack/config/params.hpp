@@ -93,6 +93,8 @@ struct RunParams {
       5e-2;                    ///< |net torque| / (buoyant weight * r_v)  `run.settle_torque_ratio`
   double settle_speed = 1e-3;  ///< [m/s] max |v| (and |w| r_v) below this `run.settle_speed`
   double settle_time = 0.05;   ///< [s] how long the criterion must hold `run.settle_time`
+  /// bound on the bed's projected compaction per doubling of t, 0 = off `run.settle_compaction`
+  double settle_compaction = 0.0;
   double checkpoint_interval =
       60.0;  ///< [s of wall time] between checkpoints `run.checkpoint_interval`
   // Sleeping (docs/PHYSICS.md, "Sleeping"): grains at rest stop being integrated.

@@ -1,6 +1,6 @@
 // The checkpoint file (checkpoint.bin in a run folder; docs/RELIABILITY.md):
 //
-//   payload  = archive of: magic "SEDPACK-CHECKPOINT-5", the resolved config (TOML text), the
+//   payload  = archive of: magic "SEDPACK-CHECKPOINT-6", the resolved config (TOML text), the
 //              driver state, the engine state (engine/archive.hpp writes raw bytes)
 //   trailer  = u64 payload size, u32 CRC-32 of the payload, the 4 bytes "SPKE"
 //
@@ -17,7 +17,7 @@
 
 namespace sedpack {
 
-inline constexpr char kCheckpointMagic[] = "SEDPACK-CHECKPOINT-5";
+inline constexpr char kCheckpointMagic[] = "SEDPACK-CHECKPOINT-6";
 inline constexpr char kCheckpointEndTag[4] = {'S', 'P', 'K', 'E'};
 inline constexpr std::uint64_t kCheckpointTrailerBytes = 16;
 

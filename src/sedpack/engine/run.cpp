@@ -23,6 +23,7 @@
 #include "sedpack/analysis/structure.hpp"
 #include "sedpack/config/config.hpp"
 #include "sedpack/engine/checkpoint.hpp"
+#include "sedpack/engine/compaction.hpp"
 #include "sedpack/engine/factory.hpp"
 #include "sedpack/engine/stages.hpp"
 #include "sedpack/io/atomic_file.hpp"
@@ -75,7 +76,8 @@ struct DriverState {
   double wall_before = 0.0;    ///< wall seconds of earlier sessions of this run
   double dt = 0.0;
   double contact_time = 0.0;
-  StageTimes stages;  ///< time per stage of the run so far (engine/stages.hpp)
+  StageTimes stages;            ///< time per stage of the run so far (engine/stages.hpp)
+  CompactionWindow compaction;  ///< mean height of the last rows (engine/compaction.hpp)
   template <class Ar>
   void archive(Ar& ar) {
     ar(settle_since);
@@ -83,6 +85,7 @@ struct DriverState {
     ar(dt);
     ar(contact_time);
     ar(stages);
+    compaction.archive(ar);
   }
 };
 
@@ -230,6 +233,9 @@ CheckpointHead read_checkpoint_head(std::istream& is, ArchiveReader& ar, const s
     if (!(h.ds.dt > 0.0) || !std::isfinite(h.ds.dt)) {
       refuse_checkpoint(name, "its time step is not a positive number (corrupt)");
     }
+    if (!h.ds.compaction.consistent()) {
+      refuse_checkpoint(name, "its mean-height rows are not increasing finite times (corrupt)");
+    }
     const std::streampos pos = is.tellg();
     const std::uint64_t at = ar.bytes();
     archive_grains(ar, h.grains);
@@ -287,7 +293,7 @@ class Driver {
                                cfg_.run.settle_speed};
     SeriesWriter series(dir / "series.csv",
                         {"t", "kinetic_energy", "max_speed", "contacts", "settled_grains",
-                         "max_overlap_ratio", "pair_list_builds", "asleep_grains"},
+                         "max_overlap_ratio", "pair_list_builds", "asleep_grains", "mean_height"},
                         resumed_, e_.time());
     // On resume, frames after the checkpoint are dropped. So is the one at the checkpoint itself
     // unless it is a regular frame (step a multiple of the frame period): the end-of-session
@@ -350,7 +356,8 @@ class Driver {
         row_wall = now;
         row_time = e_.time();
         row_steps = s;
-        if (d.settled == n_mobile_) {
+        ds_.compaction.add(e_.time(), d.mean_height);
+        if (d.settled == n_mobile_ && compaction_bounded()) {
           if (ds_.settle_since < 0.0) ds_.settle_since = e_.time();
           if (e_.time() - ds_.settle_since >= cfg_.run.settle_time - 0.5 * dt) {
             reason = StopReason::Settled;
@@ -428,8 +435,17 @@ class Driver {
                           static_cast<double>(d.settled),
                           d.max_overlap_ratio,
                           static_cast<double>(e_.pairs().builds),
-                          static_cast<double>(d.asleep)};
+                          static_cast<double>(d.asleep),
+                          d.mean_height};
     series.row(row);
+  }
+
+  /// Whether the bed's projected compaction is within `run.settle_compaction` (always, when
+  /// that is 0: off).
+  [[nodiscard]] bool compaction_bounded() const {
+    if (!(cfg_.run.settle_compaction > 0.0)) return true;
+    const auto p = ds_.compaction.per_doubling();
+    return p && *p < cfg_.run.settle_compaction;
   }
 
   /// ", asleep N %" and ", on long steps N %" when those methods are on.
@@ -514,6 +530,11 @@ class Driver {
       j["stages"] = st;
     }
     j["asleep_grains"] = e_.diagnostics(SettleCriterion{}).asleep;
+    if (const auto p = ds_.compaction.per_doubling()) {
+      j["compaction_per_doubling"] = *p;
+    } else {
+      j["compaction_per_doubling"] = nullptr;
+    }
     if constexpr (requires { e_.fluid().updates(); }) {
       const auto& f = e_.fluid();
       j["fluid"] = {{"grid", {f.grid().nx, f.grid().ny, f.grid().nz}},
@@ -676,7 +697,7 @@ RunResult run_simulation(const Config& cfg, const RunOptions& options) {
 namespace {
 
 /// The keys `sedpack run --resume --set` may change: none of them changes the trajectory.
-constexpr std::array<std::string_view, 10> kResumeKeys = {"run.max_time",
+constexpr std::array<std::string_view, 11> kResumeKeys = {"run.max_time",
                                                           "run.max_steps",
                                                           "run.threads",
                                                           "run.checkpoint_interval",
@@ -684,6 +705,7 @@ constexpr std::array<std::string_view, 10> kResumeKeys = {"run.max_time",
                                                           "run.settle_torque_ratio",
                                                           "run.settle_speed",
                                                           "run.settle_time",
+                                                          "run.settle_compaction",
                                                           "output.",
                                                           "analysis."};
 
