@@ -125,6 +125,38 @@ TEST(CliRun, WritesEveryOutputWithTheSpecHeadersAndSummaryKeys) {
 
 // A fresh run into the folder of an earlier, longer run with more frames keeps nothing of it: a
 // failure of the second run must not leave the first one's results looking like its own.
+// series.csv's mean_height is the mean centre height of the mobile grains above the bed's bottom
+// (summary.json's bed_bottom, the top of the fixed base layer): with a row at every step the last
+// row is the final state of particles.csv.
+TEST(CliRun, MeanHeightIsTheMobileGrainsMeanHeightAboveTheBaseLayer) {
+  TempDir tmp;
+  const fs::path cfg = tmp / "tiny.toml";
+  write_text(cfg, tiny_config() + run_section(200) + "[output]\nseries_interval = 1e-12\n");
+  const fs::path out = tmp / "run";
+  run_ok(tmp, cfg, out);
+  const auto j = read_json(out / "summary.json");
+  const double bottom = j["bed_bottom"].get<double>();
+  EXPECT_GT(bottom, 0.0) << "no base layer";
+  const auto particles = lines_of(out / "particles.csv");
+  double sum = 0.0;
+  long mobile = 0;
+  for (std::size_t r = 1; r < particles.size(); ++r) {
+    std::stringstream ss(particles[r]);
+    std::vector<std::string> f;
+    for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+    if (f.back() == "1") continue;  // fixed
+    sum += std::stod(f.at(3));
+    ++mobile;
+  }
+  EXPECT_EQ(mobile, 30);
+  const auto series = lines_of(out / "series.csv");
+  EXPECT_EQ(series.size(), 202u);  // header, t = 0, one row per step
+  std::stringstream ss(series.back());
+  std::vector<std::string> f;
+  for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+  EXPECT_NEAR(std::stod(f.at(8)), sum / mobile - bottom, 1e-13);
+}
+
 TEST(CliRun, FreshRunReplacesAnEarlierRunInTheSameFolder) {
   TempDir tmp;
   const fs::path cfg = tmp / "tiny.toml";

@@ -1,5 +1,6 @@
 // How fast a bed still compacts (docs/PHYSICS.md section 11, "Compaction"): the run driver
-// records the mean height of the mobile grains above the floor at every series.csv row and
+// records the mean height of the mobile grains above the bed's bottom (the top of the fixed base
+// layer, or the floor) at every series.csv row and
 // projects, from the last tenth of the run's simulated time, how much that mean height would
 // fall over a doubling of the time if the bed kept creeping as it does (a creep that is steady
 // in log t, the slow densification of a frictionless bed; a creep that slows down falls by
@@ -71,7 +72,7 @@ class CompactionWindow {
 
  private:
   std::vector<double> t_;  ///< [s] simulated time of each kept row, increasing
-  std::vector<double> h_;  ///< [m] mean height of the mobile grains above the floor there
+  std::vector<double> h_;  ///< [m] mean height of the mobile grains above the bed's bottom there
 };
 
 }  // namespace sedpack

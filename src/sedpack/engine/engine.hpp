@@ -111,7 +111,7 @@ struct StepDiagnostics {
   std::int64_t in_contact = 0;     ///< mobile grains with at least one contact
   std::int64_t long_steps = 0;     ///< grains on the last long step (MultirateSettings)
   double max_overlap_ratio = 0.0;  ///< max overlap / a
-  double mean_height = 0.0;        ///< [m] mean centre height of the mobile grains above the floor
+  double mean_z = 0.0;             ///< [m] mean centre height z of the mobile grains
 };
 
 /// Static-packing thresholds (docs/PHYSICS.md section 11).
@@ -558,10 +558,10 @@ class Engine {
       d.kinetic_energy += ke;
       d.max_speed = std::max(d.max_speed, g_.v[k].norm());
       if (is_settled(k, c)) ++d.settled;
-      d.mean_height += g_.x[k].z() - s_.floor_z;
+      d.mean_z += g_.x[k].z();
       ++mobile;
     }
-    if (mobile > 0) d.mean_height /= static_cast<double>(mobile);
+    if (mobile > 0) d.mean_z /= static_cast<double>(mobile);
     d.max_overlap_ratio = max_overlap_ratio_;
     d.long_steps = macro_free_;
     return d;

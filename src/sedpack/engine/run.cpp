@@ -278,6 +278,7 @@ class Driver {
       opt_.log = [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); };
     }
     for (std::size_t k = 0; k < e_.grains().size(); ++k) n_mobile_ += e_.grains().fixed[k] ? 0 : 1;
+    bed_bottom_ = base_layer_top(e_.grains(), e_.settings().floor_z);
   }
 
   RunResult run() {
@@ -356,7 +357,7 @@ class Driver {
         row_wall = now;
         row_time = e_.time();
         row_steps = s;
-        ds_.compaction.add(e_.time(), d.mean_height);
+        ds_.compaction.add(e_.time(), d.mean_z - bed_bottom_);
         if (d.settled == n_mobile_ && compaction_bounded()) {
           if (ds_.settle_since < 0.0) ds_.settle_since = e_.time();
           if (e_.time() - ds_.settle_since >= cfg_.run.settle_time - 0.5 * dt) {
@@ -436,7 +437,7 @@ class Driver {
                           d.max_overlap_ratio,
                           static_cast<double>(e_.pairs().builds),
                           static_cast<double>(d.asleep),
-                          d.mean_height};
+                          d.mean_z - bed_bottom_};
     series.row(row);
   }
 
@@ -549,6 +550,7 @@ class Driver {
   Config cfg_;
   E e_;
   DriverState ds_;
+  double bed_bottom_ = 0.0;  ///< [m] top of the fixed base layer, or the floor: the bed's bottom
   RunOptions opt_;
   bool resumed_;
   bool tty_ = ::isatty(2) != 0;
