@@ -5,7 +5,7 @@
 // ellipsoid bed for as long again, with the criterion switched off, must leave its slab's
 // packing fraction within 0.001 and its contact number within 0.02 (docs/REPRODUCTION.md, the
 // Phi_SLP study's checks): frictional at the highest viscosity, frictionless (grains slide for
-// longer), and the taller bed of the bed-height check.
+// longer; stopped on the compaction bound too), and the taller bed of the bed-height check.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -84,8 +84,14 @@ TEST(LongContinuation, ASettledFrictionalEllipsoidBedStaysPutWhenContinuedAsLong
 }
 
 // mu = 0, where grains slide for longer, at its highest viscosity in the study, eta = 0.5 Pa s.
+// A frictionless bed creeps below the speed threshold while it densifies; the frictionless study
+// presets stop it on the compaction bound as well (docs/PHYSICS.md section 11, "Compaction"),
+// and so does this test.
 TEST(LongContinuation, ASettledFrictionlessEllipsoidBedStaysPutWhenContinuedAsLongAgain) {
-  expect_static_when_continued(quick_case(0.0, 0.5), "mu0");
+  Config c = quick_case(0.0, 0.5);
+  c.run.settle_compaction = 5e-4;
+  c.run.max_time = 60.0;
+  expect_static_when_continued(c, "mu0");
 }
 
 // The bed-height check's taller bed (examples/sweeps/slp_bed_height.toml: 600 grains in a

@@ -242,14 +242,14 @@ struct LargestGrain {
 
 LargestGrain largest_grain_of(const ParticleParams& p) {
   LargestGrain out;
-  // r_v, or the largest factor times r_v for a size distribution (its largest grain).
+  // The fill's largest grain (r_v, or the largest factor times r_v for a size distribution).
+  const Ellipsoid e = largest_fill_grain(p);
+  out.bounding = e.bounding_radius();
+  out.inscribed = e.inscribed_radius();
+  out.volume = e.volume();
   const double f_max = size_range(p).hi;
   const std::string scale = f_max == 1.0 ? "" : fmt::format("{} * ", f_max);
   if (p.shape == GrainShape::Ellipsoid) {
-    const Ellipsoid e = fill_ellipsoid(p, f_max);
-    out.bounding = e.bounding_radius();
-    out.inscribed = e.inscribed_radius();
-    out.volume = e.volume();
     out.long_name = "a_max";
     out.minor_name = "a_min";
     out.formula = scale + "max(axis_ratios) / cbrt(x y z)";
@@ -258,13 +258,10 @@ LargestGrain largest_grain_of(const ParticleParams& p) {
   }
   // The long semi-axis: b = r_v alpha^(-2/3) for a prolate grain, a = r_v alpha^(1/3) for an
   // oblate one.
-  const Spheroid shape = largest_grain(p);
-  out.bounding = shape.bounding_radius();
-  out.inscribed = shape.inscribed_radius();
-  out.volume = shape.volume();
-  out.long_name = shape.is_oblate() ? "a" : "b";
-  out.minor_name = shape.is_oblate() ? "b" : "a";
-  out.formula = scale + (shape.is_oblate() ? "alpha^(1/3)" : "alpha^(-2/3)");
+  const bool oblate = largest_grain(p).is_oblate();
+  out.long_name = oblate ? "a" : "b";
+  out.minor_name = oblate ? "b" : "a";
+  out.formula = scale + (oblate ? "alpha^(1/3)" : "alpha^(-2/3)");
   out.shape_key = fmt::format("particles.aspect_ratio = {}", p.aspect_ratio);
   return out;
 }
