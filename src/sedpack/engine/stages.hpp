@@ -7,7 +7,8 @@
 //   consolidation  every mobile grain has been in contact at one series row, but not every
 //                  one meets the static criterion
 //   settle_wait    every mobile grain meets the static criterion (the run stops once that has
-//                  held for run.settle_time)
+//                  held for run.settle_time, with run.settle_compaction once the compaction
+//                  bound holds too)
 //
 // Fall and arrival are entered once (a stage is never re-entered from a later one, except that a
 // packing that stops meeting the criterion goes back from settle_wait to consolidation).
