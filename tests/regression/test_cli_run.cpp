@@ -40,6 +40,14 @@ double series_max(const fs::path& series, const std::string& name) {
   return best;
 }
 
+/// The comma-separated fields of one CSV line.
+std::vector<std::string> fields_of(const std::string& line) {
+  std::vector<std::string> f;
+  std::stringstream ss(line);
+  for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+  return f;
+}
+
 TEST(CliRun, WritesEveryOutputWithTheSpecHeadersAndSummaryKeys) {
   TempDir tmp;
   const fs::path cfg = tmp / "tiny.toml";
@@ -78,9 +86,7 @@ TEST(CliRun, WritesEveryOutputWithTheSpecHeadersAndSummaryKeys) {
     const auto rows = lines_of(out / "series.csv");
     std::vector<std::pair<double, double>> th;  // (t, mean_height)
     for (std::size_t r = 1; r < rows.size(); ++r) {
-      std::stringstream ss(rows[r]);
-      std::vector<std::string> f;
-      for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+      const auto f = fields_of(rows[r]);
       th.emplace_back(std::stod(f.at(0)), std::stod(f.at(8)));
     }
     ASSERT_GE(th.size(), 3u);
@@ -123,8 +129,6 @@ TEST(CliRun, WritesEveryOutputWithTheSpecHeadersAndSummaryKeys) {
   EXPECT_EQ(on_disk, listed);
 }
 
-// A fresh run into the folder of an earlier, longer run with more frames keeps nothing of it: a
-// failure of the second run must not leave the first one's results looking like its own.
 // series.csv's mean_height is the mean centre height of the mobile grains above the bed's bottom
 // (summary.json's bed_bottom, the top of the fixed base layer): with a row at every step the last
 // row is the final state of particles.csv.
@@ -141,9 +145,7 @@ TEST(CliRun, MeanHeightIsTheMobileGrainsMeanHeightAboveTheBaseLayer) {
   double sum = 0.0;
   long mobile = 0;
   for (std::size_t r = 1; r < particles.size(); ++r) {
-    std::stringstream ss(particles[r]);
-    std::vector<std::string> f;
-    for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+    const auto f = fields_of(particles[r]);
     if (f.back() == "1") continue;  // fixed
     sum += std::stod(f.at(3));
     ++mobile;
@@ -151,12 +153,11 @@ TEST(CliRun, MeanHeightIsTheMobileGrainsMeanHeightAboveTheBaseLayer) {
   EXPECT_EQ(mobile, 30);
   const auto series = lines_of(out / "series.csv");
   EXPECT_EQ(series.size(), 202u);  // header, t = 0, one row per step
-  std::stringstream ss(series.back());
-  std::vector<std::string> f;
-  for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
-  EXPECT_NEAR(std::stod(f.at(8)), sum / mobile - bottom, 1e-13);
+  EXPECT_NEAR(std::stod(fields_of(series.back()).at(8)), sum / mobile - bottom, 1e-13);
 }
 
+// A fresh run into the folder of an earlier, longer run with more frames keeps nothing of it: a
+// failure of the second run must not leave the first one's results looking like its own.
 TEST(CliRun, FreshRunReplacesAnEarlierRunInTheSameFolder) {
   TempDir tmp;
   const fs::path cfg = tmp / "tiny.toml";
