@@ -5,7 +5,7 @@
 // ellipsoid bed for as long again, with the criterion switched off, must leave its slab's
 // packing fraction within 0.001 and its contact number within 0.02 (docs/REPRODUCTION.md, the
 // Phi_SLP study's checks): frictional at the highest viscosity, frictionless (grains slide for
-// longer; stopped on the compaction bound too), and the taller bed of the bed-height check.
+// longer; disabled, it fails: see below), and the taller bed of the bed-height check.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -84,14 +84,13 @@ TEST(LongContinuation, ASettledFrictionalEllipsoidBedStaysPutWhenContinuedAsLong
 }
 
 // mu = 0, where grains slide for longer, at its highest viscosity in the study, eta = 0.5 Pa s.
-// A frictionless bed creeps below the speed threshold while it densifies; the frictionless study
-// presets stop it on the compaction bound as well (docs/PHYSICS.md section 11, "Compaction"),
-// and so does this test.
-TEST(LongContinuation, ASettledFrictionlessEllipsoidBedStaysPutWhenContinuedAsLongAgain) {
-  Config c = quick_case(0.0, 0.5);
-  c.run.settle_compaction = 5e-4;
-  c.run.max_time = 60.0;
-  expect_static_when_continued(c, "mu0");
+// Disabled: it fails, and the failure is the finding (docs/REPRODUCTION.md, "Is a settled bed
+// static?"): a frictionless ellipsoid bed creeps below the speed threshold. Stopped at 5.23 s
+// and continued to 10.46 s, its Phi rises by 0.0033 (build c01c797); stopped at 12.33 s on a
+// lull and continued to 24.67 s, by 0.0011 (build 64fef4b). Its compaction per doubling stays at
+// a few 1e-3 from 10 to 25 s. Run it with --gtest_also_run_disabled_tests.
+TEST(LongContinuation, DISABLED_ASettledFrictionlessEllipsoidBedStaysPutWhenContinuedAsLongAgain) {
+  expect_static_when_continued(quick_case(0.0, 0.5), "mu0");
 }
 
 // The bed-height check's taller bed (examples/sweeps/slp_bed_height.toml: 600 grains in a

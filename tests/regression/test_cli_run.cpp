@@ -81,7 +81,7 @@ TEST(CliRun, WritesEveryOutputWithTheSpecHeadersAndSummaryKeys) {
             "t,kinetic_energy,max_speed,contacts,settled_grains,max_overlap_ratio,pair_list_builds,"
             "asleep_grains,mean_height");
   // The compaction projection of summary.json, recomputed from series.csv by the rule of
-  // docs/PHYSICS.md section 11, "Compaction": the last row t, the latest row t_old <= 0.9 t.
+  // docs/PHYSICS.md section 11, "Compaction": the last row t, the latest row t_old <= t / 2.
   {
     const auto rows = lines_of(out / "series.csv");
     std::vector<std::pair<double, double>> th;  // (t, mean_height)
@@ -93,7 +93,7 @@ TEST(CliRun, WritesEveryOutputWithTheSpecHeadersAndSummaryKeys) {
     const auto [t, h] = th.back();
     std::pair<double, double> old{0.0, 0.0};
     for (const auto& row : th) {
-      if (row.first > 0.0 && row.first <= 0.9 * t) old = row;
+      if (row.first > 0.0 && row.first <= 0.5 * t) old = row;
     }
     ASSERT_GT(old.first, 0.0);
     EXPECT_GT(h, 0.0);

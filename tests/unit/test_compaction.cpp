@@ -49,22 +49,22 @@ TEST(Compaction, ARestingBedProjectsZeroAndARisingOneCounts) {
   EXPECT_NEAR(rising.per_doubling().value(), 2e-5 * std::log(2.0) / h, 1e-12);
 }
 
-// The window keeps the latest row at or before 0.9 t and the rows after it, no more: its size
+// The window keeps the latest row at or before t / 2 and the rows after it, no more: its size
 // is bounded by the window, not by the run's length.
-TEST(Compaction, TheWindowKeepsTheLastTenthOfTheRun) {
+TEST(Compaction, TheWindowKeepsTheLastDoublingOfTheRun) {
   const CompactionWindow w = log_creep(0.01, 1e-5, 0.25, 20.0);
-  // Rows from 18.0 s (0.9 * 20) to 20.0 s every 0.25 s: 9 rows.
-  EXPECT_EQ(w.rows(), 9u);
-  // Until the rows reach back to 0.9 t there is no projection: one row, or a window resumed
+  // Rows from 10.0 s (20 / 2) to 20.0 s every 0.25 s: 41 rows.
+  EXPECT_EQ(w.rows(), 41u);
+  // Until the rows reach back to t / 2 there is no projection: one row, or a window resumed
   // late.
   CompactionWindow one;
   one.add(5.0, 0.01);
   EXPECT_FALSE(one.per_doubling().has_value());
   CompactionWindow late;
   late.add(5.0, 0.01);
-  late.add(5.4, 0.0099);  // 0.9 * 5.4 = 4.86 < 5.0: the oldest row is too recent
+  late.add(9.9, 0.0099);  // 9.9 / 2 = 4.95 < 5.0: the oldest row is too recent
   EXPECT_FALSE(late.per_doubling().has_value());
-  late.add(5.6, 0.0098);  // 0.9 * 5.6 = 5.04 >= 5.0
+  late.add(10.1, 0.0098);  // 10.1 / 2 = 5.05 >= 5.0
   EXPECT_TRUE(late.per_doubling().has_value());
   // Rows at t <= 0 and rows not after the last are not kept.
   CompactionWindow w0;

@@ -416,8 +416,8 @@ std::vector<KeySpec> build_table() {
                                                "… all at once, for this long", "sedpack choice"));
   t.push_back(number<&C::run, &R::settle_compaction>(
       "run.settle_compaction", "", kNonNegative,
-      "… and, when > 0, the mean height of the mobile grains projected to fall by less than this "
-      "fraction over a doubling of the simulated time (docs/PHYSICS.md section 11, "
+      "… and, when > 0, the mean height of the mobile grains fallen by less than this fraction "
+      "over the last doubling of the simulated time (docs/PHYSICS.md section 11, "
       "\"Compaction\"); 0 = off",
       "sedpack choice: a frictionless bed creeps below run.settle_speed"));
   t.push_back(number<&C::run, &R::checkpoint_interval>(

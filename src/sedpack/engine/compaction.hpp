@@ -1,17 +1,16 @@
 // How fast a bed still compacts (docs/PHYSICS.md section 11, "Compaction"): the run driver
-// records the mean height of the mobile grains above the bed's bottom (the top of the fixed base
-// layer, or the floor) at every series.csv row and
-// projects, from the last tenth of the run's simulated time, how much that mean height would
-// fall over a doubling of the time if the bed kept creeping as it does (a creep that is steady
-// in log t, the slow densification of a frictionless bed; a creep that slows down falls by
-// less). `run.settle_compaction` bounds that projection; summary.json reports it for every run.
+// records the mean height h of the mobile grains above the bed's bottom (the top of the fixed
+// base layer, or the floor) at every series.csv row and measures how much h fell over the last
+// doubling of the run's simulated time:
 //
 //   p = |h(t_old) - h(t)| / h(t) * ln 2 / ln(t / t_old)
 //
-// with t_old the latest recorded row at or before 0.9 t. For h = h0 - A ln t, p = A ln 2 / h(t)
-// exactly, whatever the rows. A bed compacting uniformly keeps the fraction Phi * h roughly
-// constant, so p is the relative rise of Phi to expect when the run is continued for as long
-// again.
+// with t_old the latest recorded row at or before t / 2 (the factor makes up for t_old a row
+// short of t / 2; for h = h0 - A ln t, p = A ln 2 / h(t) exactly, whatever the rows). A window of
+// a whole doubling spans the intermittent rearrangements of a creeping bed, and it is the time
+// reversed of the continuation check (a run continued for as long again). A bed compacting
+// uniformly keeps Phi * h about constant, so p is the relative rise of Phi it went through.
+// `run.settle_compaction` bounds p; summary.json reports it for every run.
 #pragma once
 
 #include <cmath>
@@ -23,8 +22,8 @@ namespace sedpack {
 
 class CompactionWindow {
  public:
-  /// The window is the last `kWindow` of the run's simulated time.
-  static constexpr double kWindow = 0.1;
+  /// The window is the last `kWindow` of the run's simulated time: its last doubling.
+  static constexpr double kWindow = 0.5;
 
   /// Records the mean height `h` [m] at simulated time `t` [s]. Rows at t <= 0 (the initial
   /// state, where ln(t / t_old) has no meaning) and rows not later than the last are not kept.
@@ -42,7 +41,7 @@ class CompactionWindow {
     }
   }
 
-  /// The projected relative fall of the mean height over a doubling of t, or nothing while the
+  /// The relative fall of the mean height over the last doubling of t, or nothing while the
   /// rows do not yet reach back to (1 - kWindow) t or the mean height is not positive.
   [[nodiscard]] std::optional<double> per_doubling() const {
     if (t_.size() < 2) return std::nullopt;
