@@ -271,7 +271,7 @@ class Driver {
   Driver(Config cfg, E engine, DriverState ds, RunOptions opt, bool resumed)
       : cfg_(std::move(cfg)),
         e_(std::move(engine)),
-        ds_(ds),
+        ds_(std::move(ds)),
         opt_(std::move(opt)),
         resumed_(resumed) {
     if (!opt_.log) {
