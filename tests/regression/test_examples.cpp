@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <set>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "sedpack/config/config.hpp"
@@ -68,6 +69,29 @@ TEST(Examples, StudyPresetsShareTheirFolderAndHoldTheBedHeightCases) {
     Config study = it->config;
     study.run.max_time = b.config.run.max_time;
     EXPECT_EQ(config_to_json(study), config_to_json(b.config)) << b.dir_name;
+  }
+}
+
+TEST(Examples, TheCutStudyPresetsAreCasesOfTheFullStudy) {
+  // slp_cut*.toml are the study's cuts (docs/REPRODUCTION.md): every case must be a case of the
+  // full study with the same folder name and the same resolved config, so that the full study
+  // reuses it, and together they hold 40 + 30 + 20 cases, none twice.
+  const auto plan = [](const char* name) { return load_sweep(kExamples / "sweeps" / name); };
+  const SweepPlan mu1000 = plan("slp.toml"), mu0 = plan("slp_mu0.toml");
+  std::set<std::string> names;
+  for (const auto& [name, full, count] :
+       {std::tuple{"slp_cut.toml", &mu1000, 40U}, std::tuple{"slp_cut_seeds34.toml", &mu1000, 30U},
+        std::tuple{"slp_cut_mu0.toml", &mu0, 20U}}) {
+    const SweepPlan cut = plan(name);
+    EXPECT_EQ(cut.out, full->out) << name;
+    EXPECT_EQ(cut.cases.size(), count) << name;
+    for (const auto& c : cut.cases) {
+      EXPECT_TRUE(names.insert(c.dir_name).second) << c.dir_name;
+      const auto it = std::find_if(full->cases.begin(), full->cases.end(),
+                                   [&](const SweepCase& f) { return f.dir_name == c.dir_name; });
+      ASSERT_NE(it, full->cases.end()) << c.dir_name << " of " << name << " is not a study case";
+      EXPECT_EQ(config_to_json(it->config), config_to_json(c.config)) << c.dir_name;
+    }
   }
 }
 
