@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 #include "sedpack/config/params.hpp"
@@ -32,6 +33,30 @@ inline double auto_dt(const Grains& g, const Config& c) {
 /// The quiescent-fluid engine of config c over grains g with settings st.
 inline QuiescentEngine make_engine(const Config& c, const Grains& g, const EngineSettings& st) {
   return QuiescentEngine(g, st, make_contact_law(c), QuiescentFluid(c.fluid.density, st.gravity));
+}
+
+/// A small LCG: a test's own fixed sequence of numbers in [0, 1).
+class TestLcg {
+ public:
+  explicit TestLcg(std::uint64_t seed) : state_(seed) {}
+  double uniform() {
+    state_ = state_ * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state_ >> 11) * 0x1p-53;
+  }
+
+ private:
+  std::uint64_t state_;
+};
+
+/// An n x n square layer of spheres s at rest on the floor z = 0, `pitch` apart, ids from `id`
+/// on (advanced past the layer).
+inline void add_sphere_layer(Grains& g, const Spheroid& s, int n, double pitch, std::int64_t& id) {
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      g.add(id++, s, 2700.0, Vec3((i + 0.5) * pitch, (j + 0.5) * pitch, s.a), Quat::Identity(),
+            false);
+    }
+  }
 }
 
 /// The bytes of every grain's position, orientation, velocity and angular momentum: equal

@@ -7,10 +7,13 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <set>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include "engine_fixture.hpp"
 #include "sedpack/setup/initial_state.hpp"
@@ -209,4 +212,102 @@ TEST(Multirate, BitwiseTheSameForOneAndTwoThreadsAndAcrossASaveInAStep) {
   a.synchronize();
   b.synchronize();
   EXPECT_TRUE(state_bytes(a.grains()) == state_bytes(b.grains()));
+}
+
+namespace {
+
+/// A layer of 10 x 10 spheres at rest on the floor and, above it, 40 alpha = 0.6 grains at
+/// random orientations in 10 levels of 4 (one per quarter of the box, jittered), from just above
+/// the layer to ~7 cm up: they land one level after another, on a layer that has fallen asleep.
+Grains layer_and_rain(double& width) {
+  const Spheroid sph = paper_grain(1.0), ell = paper_grain(0.6);
+  const double pitch = 2.0 * sph.a + 2e-4;
+  width = 10.0 * pitch;
+  Grains g;
+  std::int64_t id = 0;
+  add_sphere_layer(g, sph, 10, pitch, id);
+  TestLcg lcg(2024);
+  const auto uniform = [&lcg] { return lcg.uniform(); };
+  for (int level = 0; level < 10; ++level) {
+    for (int quarter = 0; quarter < 4; ++quarter) {
+      const double x = (0.25 + 0.5 * (quarter % 2) + 0.2 * (uniform() - 0.5)) * width;
+      const double y = (0.25 + 0.5 * (quarter / 2) + 0.2 * (uniform() - 0.5)) * width;
+      const double z = 2.0 * sph.a + ell.b + 1e-3 + level * (2.0 * ell.b + 1e-3);
+      const Vec3 axis(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5);
+      g.add(id++, ell, 2700.0, Vec3(x, y, z),
+            Quat(Eigen::AngleAxisd(kPi * uniform(), axis.normalized())), false);
+    }
+  }
+  return g;
+}
+
+}  // namespace
+
+TEST(Multirate, WithSleepingEveryPairThatTouchesByBruteForceIsAContact) {
+  // Both methods at once (layer_and_rain, eta = 0.1 Pa s), with sleeping set to act early
+  // (100 steps below 5e-4 m/s and 2 % of the buoyant weight; woken at 4 %): the layer sleeps,
+  // the landing grains wake parts of it and fall asleep on it in turn, while the grains above
+  // take long steps. At every long step's end (at most every 200 steps) each pair of grains
+  // that overlaps by brute force (PW from a cold start over every pair whose bounding spheres
+  // overlap) and each grain that overlaps the floor must be in the engine's contact network: a
+  // contact missed by either method, or by their interplay, would show here long before it grew
+  // into a runaway overlap.
+  Config c = fill_config(0.1);
+  const Grains g0 = layer_and_rain(c.domain.width);
+  EngineSettings st = long_step_settings(c, g0, 50);
+  st.sleep.enabled = true;
+  st.sleep.steps = 100;
+  st.sleep.speed = 5e-4;
+  st.sleep.force_ratio = 0.02;
+  st.sleep.wake_ratio = 0.04;
+  QuiescentEngine e = make_engine(c, g0, st);
+  e.refresh_forces();
+  const PeriodicXY box{c.domain.width, c.domain.width};
+  constexpr double kMinOverlap = 1e-9;  // [m] far below any force that matters, above PW's noise
+  std::int64_t long_grain_steps = 0, max_asleep = 0, touching_checked = 0, checks = 0;
+  std::int64_t both_at_once = 0;  // steps with grains on a long step and >= 20 asleep
+  int last_check = -1000;
+  for (int k = 0; k < 200000; ++k) {
+    e.step();
+    const auto& on_long = e.on_long_step();
+    const auto busy = std::count(on_long.begin(), on_long.end(), 1);
+    long_grain_steps += busy;
+    const auto& asleep = e.asleep();
+    if (busy > 0 && std::count(asleep.begin(), asleep.end(), 1) >= 20) ++both_at_once;
+    if (busy != 0 || k - last_check < 200) continue;
+    last_check = k;
+    ++checks;
+    const Grains& gs = e.grains();
+    std::set<std::pair<std::int64_t, std::int64_t>> listed;
+    for (const ContactRecord& r : e.contact_network()) listed.insert({r.i, r.j});
+    for (std::size_t a = 0; a < gs.size(); ++a) {
+      const auto ia = static_cast<std::int64_t>(a);
+      const OrientedSpheroid A(gs.shape[a], gs.x[a], long_axis(gs.q[a]));
+      const FloorContact fc = floor_contact(A, 0.0);
+      if (fc.touching && fc.overlap > kMinOverlap) {
+        ASSERT_TRUE(listed.count({ia, -1}) == 1) << "grain " << a << " in the floor at step " << k;
+        ++touching_checked;
+      }
+      for (std::size_t b = a + 1; b < gs.size(); ++b) {
+        const Vec3 d = box.minimum_image(gs.x[b] - gs.x[a]);
+        const double rr = gs.shape[a].bounding_radius() + gs.shape[b].bounding_radius();
+        if (d.squaredNorm() >= rr * rr) continue;
+        const OrientedSpheroid B(gs.shape[b], gs.x[a] + d, long_axis(gs.q[b]));
+        const PWContact pw = perram_wertheim(A, B);
+        if (!pw.touching || pw.overlap <= kMinOverlap) continue;
+        ASSERT_TRUE(listed.count({ia, static_cast<std::int64_t>(b)}) == 1)
+            << a << " and " << b << " overlap by " << pw.overlap << " m at step " << k
+            << " without a contact";
+        ++touching_checked;
+      }
+    }
+    max_asleep = std::max(max_asleep, e.diagnostics(SettleCriterion{}).asleep);
+  }
+  // (measured at 2727615: 3.2e6 grain-steps on long steps, 40 % of the falling grains' steps;
+  // 100 asleep at most; 1000 checks of 1.2e5 touching pairs)
+  EXPECT_GT(long_grain_steps, 40 * 200000 / 5) << "too few grain-steps on long steps";
+  EXPECT_GT(max_asleep, 50) << "sleeping hardly acted";
+  EXPECT_GT(both_at_once, 50000) << "the two methods hardly acted at once";
+  EXPECT_GT(checks, 300);
+  EXPECT_GT(touching_checked, 10000) << "too few touching pairs checked";
 }

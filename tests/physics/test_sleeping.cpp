@@ -121,17 +121,9 @@ Grains two_layers() {
   const double pitch = 2.0 * sph.a + 2e-4;
   Grains g;
   std::int64_t id = 0;
-  std::uint64_t state = 12345;
-  const auto uniform = [&state] {  // a small LCG: the test's own fixed numbers
-    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-    return static_cast<double>(state >> 11) * 0x1p-53;
-  };
-  for (int i = 0; i < 18; ++i) {
-    for (int j = 0; j < 18; ++j) {
-      g.add(id++, sph, 2700.0, Vec3((i + 0.5) * pitch, (j + 0.5) * pitch, sph.a), Quat::Identity(),
-            false);
-    }
-  }
+  TestLcg lcg(12345);
+  const auto uniform = [&lcg] { return lcg.uniform(); };
+  add_sphere_layer(g, sph, 18, pitch, id);
   for (int i = 0; i < 9; ++i) {
     for (int j = 0; j < 9; ++j) {
       const Vec3 axis(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5);
