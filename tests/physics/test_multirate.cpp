@@ -303,7 +303,7 @@ TEST(Multirate, WithSleepingEveryPairThatTouchesByBruteForceIsAContact) {
     }
     max_asleep = std::max(max_asleep, e.diagnostics(SettleCriterion{}).asleep);
   }
-  // (measured at 2727615: 3.2e6 grain-steps on long steps, 40 % of the falling grains' steps;
+  // (measured at 7695b3d: 3.2e6 grain-steps on long steps, 40 % of the falling grains' steps;
   // 100 asleep at most; 1000 checks of 1.2e5 touching pairs)
   EXPECT_GT(long_grain_steps, 40 * 200000 / 5) << "too few grain-steps on long steps";
   EXPECT_GT(max_asleep, 50) << "sleeping hardly acted";
