@@ -450,6 +450,11 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   sweep->add_option("--shard", shard, "i/n: run only the cases with index % n == i");
   sweep->add_flag("--collect", sweep_opt.collect,
                   "No runs: merge every case's summary.json into the tables and figures");
+  sweep
+      ->add_option("--summaries", sweep_opt.summaries,
+                   "With --collect: a folder of finished case folders (e.g. summaries kept in "
+                   "git) for the cases OUT lacks; repeatable, the first that has a case wins")
+      ->allow_extra_args(false);
   sweep->add_flag("-q,--quiet", quiet, "No progress lines");
 
   app.footer(kExitCodes);

@@ -1,8 +1,8 @@
 #!/usr/bin/python3
 """Figures of a sedpack sweep: the paper's Figures 2-4 and chi against Phi.
 
-Usage: scripts/plot_sweep.py OUT
-       scripts/plot_sweep.py OUT --y FIGURE [--x KEY] [--curves KEY]
+Usage: scripts/plot_sweep.py OUT [--summaries DIR ...]
+       scripts/plot_sweep.py OUT --y FIGURE [--x KEY] [--curves KEY] [--summaries DIR ...]
 
 Reads OUT/results_mean.csv (seed means and standard errors) and OUT/results.csv (one row per
 case), both written by `sedpack sweep`, and writes into OUT, each as PNG and SVG:
@@ -19,7 +19,8 @@ A swept key whose values are not numbers (a list such as particles.axis_ratios) 
 values side by side on the x axis, in the table's order, each labelled by its value.
 Error bars are standard errors over seeds. Line style and marker tell mu apart (mu = 0 dashed,
 open circles; mu = 1000 solid, filled squares), colour tells eta apart. Keys that the sweep did
-not vary (e.g. only one mu) are taken from a case's summary.json config. With several mu values
+not vary (e.g. only one mu) are taken from a case's summary.json config (in OUT, else in a
+--summaries folder of case folders, as `sedpack sweep --collect --summaries DIR` passes). With several mu values
 other than 0 and 1000, fig4a shows the smallest and fig4b the largest (the title says which); a
 fig4 with no cases is not written. Spheres (alpha = 1) have no chi: they are left out of the chi
 figures. Uses Debian's /usr/bin/python3 (matplotlib with the Agg backend, numpy).
@@ -79,11 +80,15 @@ def is_number(text):
         return False
 
 
-def fixed_values(out):
-    """Values of alpha, mu and eta from a case's config, for the keys the sweep did not vary."""
+def fixed_values(out, summaries=()):
+    """Values of alpha, mu and eta from a case's config, for the keys the sweep did not vary:
+    the first readable summary.json of a case folder in OUT, else in the `summaries` folders."""
     key_path = {ALPHA: ("particles", "aspect_ratio"), MU: ("contact", "friction"),
                 ETA: ("fluid", "viscosity")}
-    for path in sorted(glob.glob(os.path.join(out, "*", "summary.json"))):
+    paths = []
+    for folder in (out, *summaries):
+        paths += sorted(glob.glob(os.path.join(folder, "*", "summary.json")))
+    for path in paths:
         try:
             with open(path) as f:
                 config = json.load(f)["config"]
@@ -96,12 +101,12 @@ def fixed_values(out):
 class Sweep:
     """The two tables with alpha, mu and eta always present (filled in when not swept)."""
 
-    def __init__(self, out):
+    def __init__(self, out, summaries=()):
         self.mean = read_csv(os.path.join(out, "results_mean.csv"))
         self.cases = read_csv(os.path.join(out, "results.csv"))
         header = list(self.mean[0].keys())
         self.swept = header[: header.index("n_seeds")]
-        fixed = fixed_values(out)
+        fixed = fixed_values(out, summaries)
         for table in (self.mean, self.cases):
             for row in table:
                 for key in (ALPHA, MU, ETA):
@@ -314,6 +319,7 @@ def main(argv):
     p.add_argument("--x")
     p.add_argument("--y")
     p.add_argument("--curves")
+    p.add_argument("--summaries", action="append", default=[])
     p.add_argument("-h", "--help", action="store_true")
     try:
         args = p.parse_args(argv[1:])
@@ -324,7 +330,7 @@ def main(argv):
         return 0 if args.help else 2
     out = args.out
     try:
-        sweep = Sweep(out)
+        sweep = Sweep(out, args.summaries)
         if args.y:
             fig, name = plot_any(sweep, args.x or sweep.x, args.y, args.curves)
             for w in save(fig, out, name):

@@ -316,6 +316,84 @@ TEST_F(Sweep, ShardsThenCollectEqualsUnshardedRun) {
   fs::remove_all(root);
 }
 
+// --collect --summaries: cases that OUT lacks come from folders of finished cases kept elsewhere
+// (a study's summaries committed to git), the first folder that has a case wins, and a summary
+// of another config is refused before any table is written.
+TEST_F(Sweep, CollectTakesTheCasesOutLacksFromSummaryFolders) {
+  ASSERT_EQ(reference_rc_, kSweepOk);
+  const fs::path root = scratch("summaries");
+  const auto keep = [&](const fs::path& folder, const std::string& dir) {
+    fs::create_directories(folder / dir);
+    fs::copy_file(ref_out() / dir / "summary.json", folder / dir / "summary.json");
+  };
+  // OUT holds case 0 as a whole run folder; "kept" cases 1 and 2 (summaries only); "later"
+  // case 2 again with another Phi (must lose to "kept") and case 3.
+  fs::create_directories(root / "out");
+  fs::copy(ref_out() / kDirs[0], root / "out" / kDirs[0], fs::copy_options::recursive);
+  keep(root / "kept", kDirs[1]);
+  keep(root / "kept", kDirs[2]);
+  keep(root / "later", kDirs[2]);
+  keep(root / "later", kDirs[3]);
+  {
+    const fs::path p = root / "later" / kDirs[2] / "summary.json";
+    nlohmann::json j = nlohmann::json::parse(slurp(p));
+    j["packing_fraction"] = 0.123;
+    spit(p, j.dump(2));
+  }
+  SweepOptions c = options(*sweep_, root / "out");
+  c.collect = true;
+  EXPECT_EQ(run_sweep(c), kSweepIncomplete) << "without --summaries three cases are missing";
+  EXPECT_EQ(read_csv(root / "out" / "results.csv").size(), 2u);
+  c.summaries = {root / "kept", root / "later"};
+  ASSERT_EQ(run_sweep(c), kSweepOk);
+  EXPECT_EQ(without(read_csv(root / "out" / "results.csv"), "wall_seconds"),
+            without(read_csv(ref_out() / "results.csv"), "wall_seconds"));
+
+  // Every case from the folders, none in OUT: the figures still find the unswept mu (0).
+  SweepOptions all = options(*sweep_, root / "bare");
+  all.collect = true;
+  all.summaries = {root / "kept", root / "later", root / "out"};
+  ASSERT_EQ(run_sweep(all), kSweepOk);
+  EXPECT_EQ(without(read_csv(root / "bare" / "results.csv"), "wall_seconds"),
+            without(read_csv(ref_out() / "results.csv"), "wall_seconds"));
+  if (python_has_matplotlib()) {
+    EXPECT_TRUE(fs::exists(root / "bare" / "fig4a_chi_mu0.png"))
+        << slurp(root / "bare" / "plot.log");
+  }
+
+  // A kept summary of another config (more steps): refused, naming the folder and the key,
+  // and the tables written before stay as they were.
+  {
+    const fs::path p = root / "kept" / kDirs[1] / "summary.json";
+    nlohmann::json j = nlohmann::json::parse(slurp(p));
+    j["config"]["run"]["max_steps"] = 4000;
+    spit(p, j.dump(2));
+  }
+  const std::string before = slurp(root / "bare" / "results.csv");
+  try {
+    run_sweep(all);
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find((root / "kept" / kDirs[1]).string()), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("run.max_steps"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(slurp(root / "bare" / "results.csv"), before);
+
+  // --summaries only with --collect, and only a folder that exists.
+  SweepOptions run = options(*sweep_, root / "out");
+  run.summaries = {root / "later"};
+  EXPECT_THROW(run_sweep(run), ConfigError);
+  all.summaries = {root / "nowhere"};
+  try {
+    run_sweep(all);
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("nowhere"), std::string::npos) << e.what();
+  }
+  fs::remove_all(root);
+}
+
 TEST_F(Sweep, FailedCasesAreReportedAndTheOthersStillRun) {
   // /bin/false stands in for a sedpack that fails every case: all four are attempted.
   const fs::path root = scratch("failing");

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "sedpack/sweep/sweep.hpp"
 
@@ -53,7 +54,10 @@ std::string case_label(const SweepPlan& plan, const SweepCase& c);
 /// OUT/cases.csv: index, folder and swept values of every case.
 void write_cases_csv(const SweepPlan& plan);
 /// Reads every case's summary.json into results.csv, results_mean.csv and the figures; returns
-/// the number of cases without one.
-std::size_t collect(const SweepPlan& plan, const std::filesystem::path& binary, bool quiet);
+/// the number of cases without one. A case whose OUT folder has no summary.json takes it from
+/// the first of `summaries` (folders holding case folders) that has one, after inspect_case
+/// has checked its config (a ConfigError before any table is written).
+std::size_t collect(const SweepPlan& plan, const std::filesystem::path& binary, bool quiet,
+                    const std::vector<std::filesystem::path>& summaries = {});
 
 }  // namespace sedpack::sweep_detail

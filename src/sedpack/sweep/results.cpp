@@ -23,7 +23,8 @@ std::string opt_field(const std::optional<double>& v) {
   return v ? number_label(*v) : "";
 }
 
-void make_figures(const SweepPlan& plan, const fs::path& binary, bool quiet) {
+void make_figures(const SweepPlan& plan, const fs::path& binary, bool quiet,
+                  const std::vector<fs::path>& summaries) {
   constexpr const char* kPython = "/usr/bin/python3";
   if (!fs::exists(kPython)) {
     if (!quiet) say("sweep: no /usr/bin/python3: figures skipped (scripts/plot_sweep.py OUT)");
@@ -42,7 +43,14 @@ void make_figures(const SweepPlan& plan, const fs::path& binary, bool quiet) {
   fs::remove(log, ec);
   int code = 0;
   try {
-    code = wait_for_child(spawn_child({kPython, script->string(), plan.out.string()}, {log}));
+    // plot_sweep.py reads the keys the sweep does not vary from a case's summary.json: it looks
+    // in the --summaries folders too when OUT holds no case folders.
+    std::vector<std::string> args = {kPython, script->string(), plan.out.string()};
+    for (const auto& d : summaries) {
+      args.emplace_back("--summaries");
+      args.push_back(d.string());
+    }
+    code = wait_for_child(spawn_child(args, {log}));
   } catch (const std::runtime_error& e) {
     say(fmt::format("warning: figures skipped: {}", e.what()));
     return;
@@ -87,16 +95,34 @@ void write_cases_csv(const SweepPlan& plan) {
   });
 }
 
-std::size_t collect(const SweepPlan& plan, const fs::path& binary, bool quiet) {
+std::size_t collect(const SweepPlan& plan, const fs::path& binary, bool quiet,
+                    const std::vector<fs::path>& summaries) {
+  // Where each case's summary is, decided (and every folder taken from `summaries` checked)
+  // before anything is written: a mismatched folder throws with the tables untouched.
+  std::vector<fs::path> source(plan.cases.size());
+  std::size_t borrowed = 0;
+  for (std::size_t k = 0; k < plan.cases.size(); ++k) {
+    const auto& c = plan.cases[k];
+    source[k] = plan.out / c.dir_name;
+    if (fs::exists(source[k] / kSummary)) continue;
+    for (const auto& d : summaries) {
+      const fs::path dir = d / c.dir_name;
+      if (fs::exists(dir / kSummary) && inspect_case(dir, c.config) == CaseState::Done) {
+        source[k] = dir;
+        ++borrowed;
+        break;
+      }
+    }
+  }
   fs::create_directories(plan.out);
   write_cases_csv(plan);
   ResultsTable table;
   table.key_columns = plan.keys;
   std::size_t missing = 0;
-  for (const auto& c : plan.cases) {
-    const fs::path dir = plan.out / c.dir_name;
+  for (std::size_t k = 0; k < plan.cases.size(); ++k) {
+    const auto& c = plan.cases[k];
     std::string error;
-    const auto s = read_summary(dir, &error);
+    const auto s = read_summary(source[k], &error);
     if (!s) {
       if (!error.empty()) say("warning: " + error);
       ++missing;
@@ -111,11 +137,12 @@ std::size_t collect(const SweepPlan& plan, const fs::path& binary, bool quiet) {
   write_results_csv(table, plan.out / "results.csv");
   write_results_mean_csv(mean_over_seeds(table), plan.out / "results_mean.csv");
   if (!quiet || missing) {
-    say(fmt::format("sweep: {} of {} cases collected into {}{}", table.rows.size(),
+    say(fmt::format("sweep: {} of {} cases collected into {}{}{}", table.rows.size(),
                     plan.cases.size(), (plan.out / "results.csv").string(),
+                    borrowed ? fmt::format(" ({} from --summaries)", borrowed) : "",
                     missing ? fmt::format(" ({} have no summary.json yet)", missing) : ""));
   }
-  if (!table.rows.empty()) make_figures(plan, binary, quiet);
+  if (!table.rows.empty()) make_figures(plan, binary, quiet, summaries);
   return missing;
 }
 

@@ -48,6 +48,14 @@ int run_sweep(const SweepOptions& opt) {
     throw ConfigError("--collect merges the results of every shard: give it without --shard");
   }
   if (opt.jobs < 0) throw ConfigError(fmt::format("--jobs {}: must be >= 0", opt.jobs));
+  if (!opt.summaries.empty() && !opt.collect) {
+    throw ConfigError("--summaries adds finished cases to the tables: give it with --collect");
+  }
+  for (const auto& d : opt.summaries) {
+    if (!fs::is_directory(d)) {
+      throw ConfigError(fmt::format("--summaries {}: no such folder", d.string()));
+    }
+  }
   const SweepPlan plan = load_sweep(opt.sweep_file, opt.out);
   const fs::path binary = opt.sedpack_binary.empty() ? self_executable() : opt.sedpack_binary;
   const bool sharded = opt.shard_count > 1;
@@ -81,7 +89,7 @@ int run_sweep(const SweepOptions& opt) {
     state.push_back(inspect_case(plan.out / c.dir_name, c.config));
   }
   if (opt.collect) {
-    return collect(plan, binary, opt.quiet) == 0 ? kSweepOk : kSweepIncomplete;
+    return collect(plan, binary, opt.quiet, opt.summaries) == 0 ? kSweepOk : kSweepIncomplete;
   }
 
   std::vector<std::size_t> todo;  // positions in `mine`

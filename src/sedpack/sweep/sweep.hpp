@@ -29,7 +29,11 @@ struct SweepOptions {
   int jobs = 0;  ///< cases run at once; 0 = number of cores available to this process
   int shard_index = 0, shard_count = 1;  ///< run only the cases with index % count == index
   bool collect = false;  ///< no runs: merge every case's summary.json into the tables and figures
-  bool quiet = false;    ///< no progress lines (warnings and failures are still printed)
+  /// With collect: folders of finished cases kept elsewhere (e.g. summaries committed to git).
+  /// A case without OUT/<case>/summary.json takes DIR/<case>/summary.json from the first of
+  /// these that holds one; its config is checked against the case's as in OUT.
+  std::vector<std::filesystem::path> summaries;
+  bool quiet = false;  ///< no progress lines (warnings and failures are still printed)
   /// Path of the sedpack executable, started once per case (`sedpack run ...`). Empty: this
   /// process's own executable (/proc/self/exe), which is right for the sedpack binary itself.
   std::filesystem::path sedpack_binary;
