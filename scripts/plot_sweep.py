@@ -19,8 +19,9 @@ A swept key whose values are not numbers (a list such as particles.axis_ratios) 
 values side by side on the x axis, in the table's order, each labelled by its value.
 Error bars are standard errors over seeds. Line style and marker tell mu apart (mu = 0 dashed,
 open circles; mu = 1000 solid, filled squares), colour tells eta apart. Keys that the sweep did
-not vary (e.g. only one mu) are taken from a case's summary.json config (in OUT, else in a
---summaries folder of case folders, as `sedpack sweep --collect --summaries DIR` passes). With several mu values
+not vary (e.g. only one mu) are taken from the summary.json config of one of the sweep's cases
+(as results.csv lists them), in OUT, else in a --summaries folder of case folders (as `sedpack
+sweep --collect --summaries DIR` passes them). With several mu values
 other than 0 and 1000, fig4a shows the smallest and fig4b the largest (the title says which); a
 fig4 with no cases is not written. Spheres (alpha = 1) have no chi: they are left out of the chi
 figures. Uses Debian's /usr/bin/python3 (matplotlib with the Agg backend, numpy).
@@ -29,7 +30,6 @@ Exit status: 0 on success, 2 on missing or malformed input.
 
 import argparse
 import csv
-import glob
 import json
 import math
 import os
@@ -80,21 +80,22 @@ def is_number(text):
         return False
 
 
-def fixed_values(out, summaries=()):
+def fixed_values(out, cases, summaries=()):
     """Values of alpha, mu and eta from a case's config, for the keys the sweep did not vary:
-    the first readable summary.json of a case folder in OUT, else in the `summaries` folders."""
+    the first readable summary.json of one of this sweep's `cases` (folder names, as in
+    results.csv) in OUT, else in the `summaries` folders (folders of other sweeps beside them
+    are never read: their keys may differ)."""
     key_path = {ALPHA: ("particles", "aspect_ratio"), MU: ("contact", "friction"),
                 ETA: ("fluid", "viscosity")}
-    paths = []
-    for folder in (out, *summaries):
-        paths += sorted(glob.glob(os.path.join(folder, "*", "summary.json")))
-    for path in paths:
-        try:
-            with open(path) as f:
-                config = json.load(f)["config"]
-            return {k: float(config[a][b]) for k, (a, b) in key_path.items()}
-        except (OSError, KeyError, ValueError, TypeError):
-            continue
+    for case in cases:
+        for folder in (out, *summaries):
+            path = os.path.join(folder, case, "summary.json")
+            try:
+                with open(path) as f:
+                    config = json.load(f)["config"]
+                return {k: float(config[a][b]) for k, (a, b) in key_path.items()}
+            except (OSError, KeyError, ValueError, TypeError):
+                continue
     return {}
 
 
@@ -106,7 +107,7 @@ class Sweep:
         self.cases = read_csv(os.path.join(out, "results.csv"))
         header = list(self.mean[0].keys())
         self.swept = header[: header.index("n_seeds")]
-        fixed = fixed_values(out, summaries)
+        fixed = fixed_values(out, [row.get("case", "") for row in self.cases], summaries)
         for table in (self.mean, self.cases):
             for row in table:
                 for key in (ALPHA, MU, ETA):

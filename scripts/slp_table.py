@@ -12,6 +12,7 @@ spheres, which have no chi or S2). Exit status 2 on a missing or malformed file.
 """
 import csv
 import math
+import re
 import sys
 
 ALPHA, MU, ETA = "particles.aspect_ratio", "contact.friction", "fluid.viscosity"
@@ -28,12 +29,17 @@ def cell(row, name, digits):
     return text
 
 
+FIXED = re.compile(r"^(.*):((?:(?:mu|eta|alpha)=[^,=:]+,?)+)$")
+
+
 def read(arg):
-    path, _, fixed = arg.partition(":")
+    """The rows of one results_mean.csv, `PATH` or `PATH:mu=1000[,eta=...]`."""
+    m = FIXED.match(arg)
+    path, fixed = (m.group(1), m.group(2)) if m else (arg, "")
     extra = {}
     for item in filter(None, fixed.split(",")):
         key, _, value = item.partition("=")
-        extra[{"mu": MU, "eta": ETA, "alpha": ALPHA}.get(key, key)] = value
+        extra[{"mu": MU, "eta": ETA, "alpha": ALPHA}[key]] = value
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
     for r in rows:
@@ -42,6 +48,18 @@ def read(arg):
         for k in (ALPHA, MU, ETA, "n_seeds"):
             if k not in r:
                 raise ValueError(f"{path}: no column {k} (give it as {path}:mu=... or eta=...)")
+        for name, _ in FIGURES:
+            if name + "_mean" not in r:
+                raise ValueError(f"{path}: no column {name}_mean (not a results_mean.csv?)")
+        try:
+            for k in (ALPHA, MU, ETA):
+                float(r[k])
+            for name, _ in FIGURES:
+                for v in (r[name + "_mean"], r.get(name + "_sem", "")):
+                    if v != "":
+                        float(v)
+        except ValueError as e:
+            raise ValueError(f"{path}: {e}") from e
     return rows
 
 

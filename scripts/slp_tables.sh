@@ -4,38 +4,49 @@
 # with `sedpack sweep --collect --summaries`, the eta-convergence figure (Phi against eta, one
 # curve per alpha), and the Markdown table (scripts/slp_table.py) in DEST/table.md. Writes, into
 # DEST (default docs/figures/slp), mu1000/, mu0/ and mu10000/ with each preset's results.csv,
-# results_mean.csv and PNG figures (none for a preset with no finished case yet).
+# results_mean.csv and PNG figures (none for a preset with no finished case yet). Everything is
+# made in a temporary folder first; DEST's folders and table are replaced only when all of it
+# succeeded.
 #   bash scripts/slp_tables.sh [DEST]          (needs build/bin/sedpack; Debian's /usr/bin/python3)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 dest="${1:-$root/docs/figures/slp}"
 sedpack="$root/build/bin/sedpack"
 [ -x "$sedpack" ] || { echo "slp_tables.sh: no $sedpack (bash scripts/build.sh)" >&2; exit 2; }
-tmp="$(mktemp -d)"
+mkdir -p "$dest"
+tmp="$(mktemp -d "$dest/.slp_tables.XXXXXX")"  # in DEST: the final moves are renames
 trap 'rm -rf "$tmp"' EXIT
 kept=(--summaries "$root/docs/figures/slp/cases" --summaries "$root/docs/figures/slp_bed_54/cases")
+names=(mu1000 mu0 mu10000)
 tables=()
 for preset in slp:mu1000 slp_mu0:mu0 slp_mu10000:mu10000; do
   file="${preset%%:*}" name="${preset##*:}"
   rc=0
-  "$sedpack" sweep "$root/examples/sweeps/$file.toml" --collect --out "$tmp/$name" "${kept[@]}" \
-    || rc=$?
+  "$sedpack" sweep "$root/examples/sweeps/$file.toml" --collect --out "$tmp/run/$name" \
+    "${kept[@]}" || rc=$?
   # 4: some cases have no summary yet (a study in progress); anything else is an error.
   [ "$rc" = 0 ] || [ "$rc" = 4 ] || exit "$rc"
-  mkdir -p "$dest/$name"
-  cp "$tmp/$name/results.csv" "$tmp/$name/results_mean.csv" "$dest/$name/"
-  if [ "$(wc -l < "$tmp/$name/results.csv")" -gt 1 ]; then
-    mu="${name#mu}"
-    tables+=("$dest/$name/results_mean.csv:mu=$mu")
+  mkdir -p "$tmp/new/$name"
+  cp "$tmp/run/$name/results.csv" "$tmp/run/$name/results_mean.csv" "$tmp/new/$name/"
+  if [ "$(wc -l < "$tmp/run/$name/results.csv")" -gt 1 ]; then
+    tables+=("$tmp/new/$name/results_mean.csv:mu=${name#mu}")
     if [ "$name" = mu1000 ]; then
-      /usr/bin/python3 "$root/scripts/plot_sweep.py" "$tmp/$name" --y packing_fraction \
+      /usr/bin/python3 "$root/scripts/plot_sweep.py" "$tmp/run/$name" --y packing_fraction \
         --x fluid.viscosity --curves particles.aspect_ratio "${kept[@]}" > /dev/null
     fi
-    cp "$tmp/$name/"*.png "$dest/$name/" 2> /dev/null || true
+    for png in "$tmp/run/$name/"*.png; do
+      if [ -e "$png" ]; then cp "$png" "$tmp/new/$name/"; fi
+    done
   fi
 done
 if [ "${#tables[@]}" -gt 0 ]; then
-  /usr/bin/python3 "$root/scripts/slp_table.py" "${tables[@]}" > "$tmp/table.md"
-  mv "$tmp/table.md" "$dest/table.md"
+  /usr/bin/python3 "$root/scripts/slp_table.py" "${tables[@]}" > "$tmp/new/table.md"
+fi
+for name in "${names[@]}"; do
+  rm -rf "${dest:?}/$name"
+  mv "$tmp/new/$name" "$dest/$name"
+done
+if [ -e "$tmp/new/table.md" ]; then
+  mv "$tmp/new/table.md" "$dest/table.md"
   echo "slp_tables.sh: $dest/table.md"
 fi

@@ -47,13 +47,22 @@ add_test(NAME cluster.slurm_sweep
 set_tests_properties(cluster.slurm_sweep PROPERTIES LABELS cluster SKIP_RETURN_CODE 77
   TIMEOUT 2400 ENVIRONMENT OMP_WAIT_POLICY=passive)
 
+# The study scripts of scripts/ (tests/python/test_scripts.py): Debian's /usr/bin/python3 with
+# pytest, no module needed.
+if(EXISTS /usr/bin/python3)
+  add_test(NAME python.scripts
+    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+            ${CMAKE_CURRENT_SOURCE_DIR}/python/test_scripts.py)
+  set_tests_properties(python.scripts PROPERTIES LABELS python TIMEOUT 120)
+endif()
+
 # The Python module (python/, docs/PYTHON.md) against the binary it wraps: pytest with Debian's
 # /usr/bin/python3, the module from the build tree.
 get_property(SEDPACK_PYTHON_EXECUTABLE GLOBAL PROPERTY SEDPACK_PYTHON_EXECUTABLE)
 if(TARGET _sedpack AND SEDPACK_PYTHON_EXECUTABLE)
   add_test(NAME python.module
     COMMAND ${SEDPACK_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
-            ${CMAKE_CURRENT_SOURCE_DIR}/python)
+            ${CMAKE_CURRENT_SOURCE_DIR}/python/test_module.py)
   set_tests_properties(python.module PROPERTIES LABELS python TIMEOUT 600
     ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SEDPACK_BINARY=$<TARGET_FILE:sedpack>;OMP_WAIT_POLICY=passive;MPLBACKEND=Agg")
 endif()

@@ -262,6 +262,40 @@ TEST(Hostile, CommandLineMistakesExitWith2AndHelpWith0) {
   EXPECT_TRUE(contains(help.out, "Exit codes: 0 ok; 1 I/O or system error")) << help.out;
 }
 
+// `sweep --collect --summaries` through the command line: one folder per --summaries, refused
+// without --collect; and the Phi_SLP study's committed summaries (docs/REPRODUCTION.md) are all
+// cases of its mu = 1000 preset, of the config it gives them, and collected from the folders.
+TEST(Hostile, SweepCollectReadsTheStudysCommittedSummaries) {
+  TempDir tmp;
+  const fs::path preset = kSourceDir / "examples/sweeps/slp.toml";
+  const fs::path slp = kSourceDir / "docs/figures/slp/cases";
+  const fs::path bed = kSourceDir / "docs/figures/slp_bed_54/cases";
+  Outcome r = sedpack(tmp, {"sweep", preset.string(), "--summaries", slp.string()});
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "give it with --collect")) << r.err;
+  r = sedpack(tmp,
+              {"sweep", preset.string(), "--collect", "--summaries", slp.string(), bed.string()});
+  EXPECT_EQ(r.code, 2) << "one folder per --summaries\n" << r.err;
+
+  // The committed mu = 1000 cases (folder names without a friction key) and the bed-height ones.
+  std::size_t expected = 0;
+  for (const auto& dir : {slp, bed}) {
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const std::string name = e.path().filename().string();
+      if (name.find("contact.friction") == std::string::npos &&
+          fs::exists(e.path() / "summary.json"))
+        ++expected;
+    }
+  }
+  ASSERT_GE(expected, 8u);
+  r = sedpack(tmp, {"sweep", preset.string(), "--collect", "--out", (tmp / "tables").string(),
+                    "--summaries", slp.string(), "--summaries", bed.string(), "--quiet"});
+  EXPECT_EQ(r.code, expected == 128 ? 0 : 4) << "4 while some cases have no summary\n" << r.err;
+  EXPECT_TRUE(contains(r.err, fmt::format("sweep: {} of 128 cases collected", expected))) << r.err;
+  EXPECT_TRUE(contains(r.err, fmt::format("({} from --summaries)", expected))) << r.err;
+  EXPECT_EQ(lines_of(tmp / "tables" / "results.csv").size(), expected + 1);
+}
+
 TEST(Hostile, AnOutputFolderThatCannotBeCreatedExitsWith1AndTheReason) {
   TempDir tmp;
   const fs::path cfg = tmp / "tiny.toml";

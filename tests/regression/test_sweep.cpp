@@ -380,6 +380,40 @@ TEST_F(Sweep, CollectTakesTheCasesOutLacksFromSummaryFolders) {
   }
   EXPECT_EQ(slurp(root / "bare" / "results.csv"), before);
 
+  // A summary with no config to check is refused too.
+  {
+    const fs::path p = root / "kept" / kDirs[1] / "summary.json";
+    nlohmann::json j = nlohmann::json::parse(slurp(p));
+    j.erase("config");
+    spit(p, j.dump(2));
+  }
+  try {
+    run_sweep(all);
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("no config"), std::string::npos) << e.what();
+  }
+  fs::remove_all(root / "kept");
+
+  // OUT's case 0 with a summary older than its checkpoint (the run went on after it) is not a
+  // finished case: its Phi is taken from "later" instead (here the reference's, marked).
+  keep(root / "later", kDirs[0]);
+  {
+    const fs::path p = root / "later" / kDirs[0] / "summary.json";
+    nlohmann::json j = nlohmann::json::parse(slurp(p));
+    j["packing_fraction"] = 0.321;
+    spit(p, j.dump(2));
+    const fs::path own = root / "out" / kDirs[0];
+    fs::last_write_time(own / "summary.json",
+                        fs::last_write_time(own / "checkpoint.bin") - std::chrono::seconds(10));
+  }
+  c.summaries = {root / "later"};
+  ASSERT_EQ(run_sweep(c), kSweepIncomplete) << "case 1 is in no folder now";
+  const Table t = read_csv(root / "out" / "results.csv");
+  ASSERT_EQ(t.size(), 4u);
+  EXPECT_EQ(t[1].back(), kDirs[0]);
+  EXPECT_EQ(t[1][column(t, "packing_fraction")], "0.321");
+
   // --summaries only with --collect, and only a folder that exists.
   SweepOptions run = options(*sweep_, root / "out");
   run.summaries = {root / "later"};

@@ -5,8 +5,10 @@
 
 #include <cmath>
 #include <map>
+#include <optional>
 #include <stdexcept>
 
+#include "sedpack/config/config.hpp"
 #include "sedpack/io/atomic_file.hpp"
 #include "sedpack/io/process.hpp"
 #include "sedpack/io/scripts.hpp"
@@ -98,20 +100,46 @@ void write_cases_csv(const SweepPlan& plan) {
 std::size_t collect(const SweepPlan& plan, const fs::path& binary, bool quiet,
                     const std::vector<fs::path>& summaries) {
   // Where each case's summary is, decided (and every folder taken from `summaries` checked)
-  // before anything is written: a mismatched folder throws with the tables untouched.
-  std::vector<fs::path> source(plan.cases.size());
+  // before anything is written: a mismatched folder throws with the tables untouched. A folder
+  // counts only when inspect_case finds it finished: a summary.json older than the folder's
+  // checkpoint describes a state the run has since continued from.
+  std::vector<std::optional<fs::path>> source(plan.cases.size());
   std::size_t borrowed = 0;
+  const auto stale = [](const fs::path& dir) {
+    say(
+        fmt::format("warning: {}: summary.json is older than checkpoint.bin (the run went on "
+                    "after it): not collected",
+                    dir.string()));
+  };
   for (std::size_t k = 0; k < plan.cases.size(); ++k) {
     const auto& c = plan.cases[k];
-    source[k] = plan.out / c.dir_name;
-    if (fs::exists(source[k] / kSummary)) continue;
+    const fs::path own = plan.out / c.dir_name;
+    if (fs::exists(own / kSummary)) {
+      if (inspect_case(own, c.config) == CaseState::Done) {
+        source[k] = own;
+        continue;
+      }
+      stale(own);
+    }
     for (const auto& d : summaries) {
       const fs::path dir = d / c.dir_name;
-      if (fs::exists(dir / kSummary) && inspect_case(dir, c.config) == CaseState::Done) {
-        source[k] = dir;
-        ++borrowed;
-        break;
+      if (!fs::exists(dir / kSummary)) continue;
+      std::string error;
+      const auto s = read_summary(dir, &error);
+      if (!s) throw ConfigError(error.empty() ? dir.string() + ": unreadable summary.json" : error);
+      if (!s->contains("config")) {
+        throw ConfigError(fmt::format(
+            "{}: summary.json holds no config to check against the case's; drop the folder "
+            "from --summaries",
+            dir.string()));
       }
+      if (inspect_case(dir, c.config) != CaseState::Done) {
+        stale(dir);
+        continue;
+      }
+      source[k] = dir;
+      ++borrowed;
+      break;
     }
   }
   fs::create_directories(plan.out);
@@ -122,7 +150,7 @@ std::size_t collect(const SweepPlan& plan, const fs::path& binary, bool quiet,
   for (std::size_t k = 0; k < plan.cases.size(); ++k) {
     const auto& c = plan.cases[k];
     std::string error;
-    const auto s = read_summary(source[k], &error);
+    const auto s = source[k] ? read_summary(*source[k], &error) : std::nullopt;
     if (!s) {
       if (!error.empty()) say("warning: " + error);
       ++missing;
