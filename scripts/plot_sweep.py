@@ -2,7 +2,7 @@
 """Figures of a sedpack sweep: the paper's Figures 2-4 and chi against Phi.
 
 Usage: scripts/plot_sweep.py OUT [--summaries DIR ...]
-       scripts/plot_sweep.py OUT --y FIGURE [--x KEY] [--curves KEY] [--summaries DIR ...]
+       scripts/plot_sweep.py OUT --y FIGURE [--x KEY] [--curves KEY] [--logx] [--summaries DIR ...]
 
 Reads OUT/results_mean.csv (seed means and standard errors) and OUT/results.csv (one row per
 case), both written by `sedpack sweep`, and writes into OUT, each as PNG and SVG:
@@ -14,7 +14,8 @@ case), both written by `sedpack sweep`, and writes into OUT, each as PNG and SVG
 When the sweep does not vary alpha, Figures 2-4 put the first swept key that it varies on the x
 axis instead. With --y, only one figure: FIGURE (a column of results_mean.csv without _mean,
 e.g. packing_fraction, chi, s2) against the swept key --x (default: as Figures 2-4), one curve
-per value of --curves and of every other swept key, named FIGURE_vs_X[_by_CURVES].
+per value of --curves and of every other swept key, named FIGURE_vs_X[_by_CURVES]; --logx puts
+the x axis on a logarithmic scale.
 A swept key whose values are not numbers (a list such as particles.axis_ratios) puts its
 values side by side on the x axis, in the table's order, each labelled by its value.
 Error bars are standard errors over seeds. Line style and marker tell mu apart (mu = 0 dashed,
@@ -242,10 +243,10 @@ def plot_vs_alpha(sweep, figure, ylabel, mus, title):
     return fig, drawn
 
 
-def plot_any(sweep, x, y, curves):
+def plot_any(sweep, x, y, curves, logx=False):
     """`y` (a results_mean figure, e.g. packing_fraction) against the swept key `x`, one curve
     per value of the swept key `curves` (and of every other swept key), error bars the
-    standard errors over seeds."""
+    standard errors over seeds; `logx`: a logarithmic x axis (for viscosities spanning decades)."""
     for k in [x] + ([curves] if curves else []):
         if k not in sweep.swept or k == SEED:
             raise InputError(f"'{k}' is not a swept key of this sweep (swept: "
@@ -270,6 +271,8 @@ def plot_any(sweep, x, y, curves):
         ax.errorbar(xs, ys, yerr=es, marker="os^Dv"[n % 5], capsize=3, label=label or None)
     ax.set_xlabel(axis_label(x))
     sweep.label_axis(ax, x)
+    if logx:
+        ax.set_xscale("log")
     ax.set_ylabel(y.replace("_", " "))
     ax.set_title(f"{y.replace('_', ' ')} against {x}")
     ax.grid(True, alpha=0.3)
@@ -320,6 +323,7 @@ def main(argv):
     p.add_argument("--x")
     p.add_argument("--y")
     p.add_argument("--curves")
+    p.add_argument("--logx", action="store_true")
     p.add_argument("--summaries", action="append", default=[])
     p.add_argument("-h", "--help", action="store_true")
     try:
@@ -333,7 +337,7 @@ def main(argv):
     try:
         sweep = Sweep(out, args.summaries)
         if args.y:
-            fig, name = plot_any(sweep, args.x or sweep.x, args.y, args.curves)
+            fig, name = plot_any(sweep, args.x or sweep.x, args.y, args.curves, args.logx)
             for w in save(fig, out, name):
                 print(f"wrote {w}")
             return 0

@@ -32,7 +32,7 @@ for preset in slp:mu1000 slp_mu0:mu0 slp_mu10000:mu10000; do
     tables+=("$tmp/new/$name/results_mean.csv:mu=${name#mu}")
     if [ "$name" = mu1000 ]; then
       /usr/bin/python3 "$root/scripts/plot_sweep.py" "$tmp/run/$name" --y packing_fraction \
-        --x fluid.viscosity --curves particles.aspect_ratio "${kept[@]}" > /dev/null
+        --x fluid.viscosity --curves particles.aspect_ratio --logx "${kept[@]}" > /dev/null
     fi
     for png in "$tmp/run/$name/"*.png; do
       if [ -e "$png" ]; then cp "$png" "$tmp/new/$name/"; fi
