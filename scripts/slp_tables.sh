@@ -6,7 +6,8 @@
 # DEST (default docs/figures/slp), mu1000/, mu0/ and mu10000/ with each preset's results.csv,
 # results_mean.csv and PNG figures (none for a preset with no finished case yet). Everything is
 # made in a temporary folder first; DEST's folders and table are replaced only when all of it
-# succeeded.
+# succeeded. With the default DEST the table is also copied into docs/REPRODUCTION.md, between
+# its lines `<!-- slp table: ... -->` and `<!-- end of slp table -->`.
 #   bash scripts/slp_tables.sh [DEST]          (needs build/bin/sedpack; Debian's /usr/bin/python3)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -49,4 +50,19 @@ done
 if [ -e "$tmp/new/table.md" ]; then
   mv "$tmp/new/table.md" "$dest/table.md"
   echo "slp_tables.sh: $dest/table.md"
+  # The copy of the table in docs/REPRODUCTION.md, between its two marker lines (default DEST).
+  doc="$root/docs/REPRODUCTION.md"
+  if [ "$dest" = "$root/docs/figures/slp" ] && grep -q '^<!-- slp table:' "$doc"; then
+    /usr/bin/python3 - "$doc" "$dest/table.md" "$tmp/doc.md" <<'PY'
+import sys
+doc, table, out = sys.argv[1:]
+lines = open(doc).read().split("\n")
+a = next(i for i, l in enumerate(lines) if l.startswith("<!-- slp table:"))
+b = next(i for i, l in enumerate(lines) if l.startswith("<!-- end of slp table"))
+new = lines[: a + 1] + open(table).read().rstrip("\n").split("\n") + lines[b:]
+open(out, "w").write("\n".join(new))
+PY
+    mv "$tmp/doc.md" "$doc"
+    echo "slp_tables.sh: its table in $doc"
+  fi
 fi
