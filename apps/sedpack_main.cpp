@@ -452,8 +452,8 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
                   "No runs: merge every case's summary.json into the tables and figures");
   sweep
       ->add_option("--summaries", sweep_opt.summaries,
-                   "With --collect: a folder of finished case folders (e.g. summaries kept in "
-                   "git) for the cases OUT lacks; repeatable, the first that has a case wins")
+                   "A folder of finished case folders (e.g. summaries kept in git): cases it "
+                   "holds are not run and go into the tables; repeatable, the first wins")
       ->allow_extra_args(false);
   sweep->add_flag("-q,--quiet", quiet, "No progress lines");
 

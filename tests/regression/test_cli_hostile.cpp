@@ -262,19 +262,16 @@ TEST(Hostile, CommandLineMistakesExitWith2AndHelpWith0) {
   EXPECT_TRUE(contains(help.out, "Exit codes: 0 ok; 1 I/O or system error")) << help.out;
 }
 
-// `sweep --collect --summaries` through the command line: one folder per --summaries, refused
-// without --collect; and the Phi_SLP study's committed summaries (docs/REPRODUCTION.md) are all
+// `sweep --collect --summaries` through the command line: one folder per --summaries; and the
+// Phi_SLP study's committed summaries (docs/REPRODUCTION.md) are all
 // cases of its mu = 1000 preset, of the config it gives them, and collected from the folders.
 TEST(Hostile, SweepCollectReadsTheStudysCommittedSummaries) {
   TempDir tmp;
   const fs::path preset = kSourceDir / "examples/sweeps/slp.toml";
   const fs::path slp = kSourceDir / "docs/figures/slp/cases";
   const fs::path bed = kSourceDir / "docs/figures/slp_bed_54/cases";
-  Outcome r = sedpack(tmp, {"sweep", preset.string(), "--summaries", slp.string()});
-  EXPECT_EQ(r.code, 2) << r.err;
-  EXPECT_TRUE(contains(r.err, "give it with --collect")) << r.err;
-  r = sedpack(tmp,
-              {"sweep", preset.string(), "--collect", "--summaries", slp.string(), bed.string()});
+  Outcome r = sedpack(
+      tmp, {"sweep", preset.string(), "--collect", "--summaries", slp.string(), bed.string()});
   EXPECT_EQ(r.code, 2) << "one folder per --summaries\n" << r.err;
 
   // The committed mu = 1000 cases (folder names without a friction key) and the bed-height ones.

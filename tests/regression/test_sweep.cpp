@@ -316,9 +316,10 @@ TEST_F(Sweep, ShardsThenCollectEqualsUnshardedRun) {
   fs::remove_all(root);
 }
 
-// --collect --summaries: cases that OUT lacks come from folders of finished cases kept elsewhere
-// (a study's summaries committed to git), the first folder that has a case wins, and a summary
-// of another config is refused before any table is written.
+// --summaries: cases that OUT lacks come from folders of finished cases kept elsewhere (a
+// study's summaries committed to git), the first folder that has a case wins, a summary of
+// another config is refused before any table is written, and a sweep that runs skips the cases
+// the folders hold.
 TEST_F(Sweep, CollectTakesTheCasesOutLacksFromSummaryFolders) {
   ASSERT_EQ(reference_rc_, kSweepOk);
   const fs::path root = scratch("summaries");
@@ -414,10 +415,23 @@ TEST_F(Sweep, CollectTakesTheCasesOutLacksFromSummaryFolders) {
   EXPECT_EQ(t[1].back(), kDirs[0]);
   EXPECT_EQ(t[1][column(t, "packing_fraction")], "0.321");
 
-  // --summaries only with --collect, and only a folder that exists.
-  SweepOptions run = options(*sweep_, root / "out");
+  // A sweep that runs: the cases "later" holds finished are not run (no folder in OUT), the
+  // other one is, and the tables hold all four.
+  SweepOptions run = options(*sweep_, root / "fresh");
   run.summaries = {root / "later"};
-  EXPECT_THROW(run_sweep(run), ConfigError);
+  ASSERT_EQ(run_sweep(run), kSweepOk);
+  for (const std::size_t k : {0, 2, 3}) EXPECT_FALSE(fs::exists(root / "fresh" / kDirs[k])) << k;
+  ASSERT_TRUE(fs::exists(root / "fresh" / kDirs[1] / "summary.json"));
+  const Table ran = read_csv(root / "fresh" / "results.csv");
+  const Table ref = read_csv(ref_out() / "results.csv");
+  ASSERT_EQ(ran.size(), 5u);
+  const std::size_t phi = column(ran, "packing_fraction");
+  EXPECT_EQ(ran[1][phi], "0.321");
+  EXPECT_EQ(ran[2][phi], ref[2][phi]) << "the case that ran is the reference's run";
+  EXPECT_EQ(ran[3][phi], "0.123");
+  EXPECT_EQ(ran[4][phi], ref[4][phi]);
+
+  // Only a folder that exists.
   all.summaries = {root / "nowhere"};
   try {
     run_sweep(all);

@@ -53,6 +53,12 @@ std::optional<double> figure_of(const nlohmann::json& summary, const std::string
 std::string case_label(const SweepPlan& plan, const SweepCase& c);
 /// OUT/cases.csv: index, folder and swept values of every case.
 void write_cases_csv(const SweepPlan& plan);
+/// The first of `summaries` (folders holding case folders) whose <case>/summary.json is a
+/// finished run of the case's config (inspect_case), or nullopt. Throws ConfigError for one of
+/// another config, or one without a config to check; skips, with a warning, one older than its
+/// checkpoint.
+std::optional<std::filesystem::path> kept_summary(
+    const std::vector<std::filesystem::path>& summaries, const SweepCase& c);
 /// Reads every case's summary.json into results.csv, results_mean.csv and the figures; returns
 /// the number of cases without one. A case whose OUT folder has no summary.json takes it from
 /// the first of `summaries` (folders holding case folders) that has one, after inspect_case

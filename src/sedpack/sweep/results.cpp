@@ -97,6 +97,37 @@ void write_cases_csv(const SweepPlan& plan) {
   });
 }
 
+namespace {
+void warn_stale(const fs::path& dir) {
+  say(
+      fmt::format("warning: {}: summary.json is older than checkpoint.bin (the run went on after "
+                  "it): not collected",
+                  dir.string()));
+}
+}  // namespace
+
+std::optional<fs::path> kept_summary(const std::vector<fs::path>& summaries, const SweepCase& c) {
+  for (const auto& d : summaries) {
+    const fs::path dir = d / c.dir_name;
+    if (!fs::exists(dir / kSummary)) continue;
+    std::string error;
+    const auto s = read_summary(dir, &error);
+    if (!s) throw ConfigError(error.empty() ? dir.string() + ": unreadable summary.json" : error);
+    if (!s->contains("config")) {
+      throw ConfigError(fmt::format(
+          "{}: summary.json holds no config to check against the case's; drop the folder "
+          "from --summaries",
+          dir.string()));
+    }
+    if (inspect_case(dir, c.config) != CaseState::Done) {
+      warn_stale(dir);
+      continue;
+    }
+    return dir;
+  }
+  return std::nullopt;
+}
+
 std::size_t collect(const SweepPlan& plan, const fs::path& binary, bool quiet,
                     const std::vector<fs::path>& summaries) {
   // Where each case's summary is, decided (and every folder taken from `summaries` checked)
@@ -105,12 +136,6 @@ std::size_t collect(const SweepPlan& plan, const fs::path& binary, bool quiet,
   // checkpoint describes a state the run has since continued from.
   std::vector<std::optional<fs::path>> source(plan.cases.size());
   std::size_t borrowed = 0;
-  const auto stale = [](const fs::path& dir) {
-    say(
-        fmt::format("warning: {}: summary.json is older than checkpoint.bin (the run went on "
-                    "after it): not collected",
-                    dir.string()));
-  };
   for (std::size_t k = 0; k < plan.cases.size(); ++k) {
     const auto& c = plan.cases[k];
     const fs::path own = plan.out / c.dir_name;
@@ -119,28 +144,10 @@ std::size_t collect(const SweepPlan& plan, const fs::path& binary, bool quiet,
         source[k] = own;
         continue;
       }
-      stale(own);
+      warn_stale(own);
     }
-    for (const auto& d : summaries) {
-      const fs::path dir = d / c.dir_name;
-      if (!fs::exists(dir / kSummary)) continue;
-      std::string error;
-      const auto s = read_summary(dir, &error);
-      if (!s) throw ConfigError(error.empty() ? dir.string() + ": unreadable summary.json" : error);
-      if (!s->contains("config")) {
-        throw ConfigError(fmt::format(
-            "{}: summary.json holds no config to check against the case's; drop the folder "
-            "from --summaries",
-            dir.string()));
-      }
-      if (inspect_case(dir, c.config) != CaseState::Done) {
-        stale(dir);
-        continue;
-      }
-      source[k] = dir;
-      ++borrowed;
-      break;
-    }
+    source[k] = kept_summary(summaries, c);
+    if (source[k]) ++borrowed;
   }
   fs::create_directories(plan.out);
   write_cases_csv(plan);

@@ -48,9 +48,6 @@ int run_sweep(const SweepOptions& opt) {
     throw ConfigError("--collect merges the results of every shard: give it without --shard");
   }
   if (opt.jobs < 0) throw ConfigError(fmt::format("--jobs {}: must be >= 0", opt.jobs));
-  if (!opt.summaries.empty() && !opt.collect) {
-    throw ConfigError("--summaries adds finished cases to the tables: give it with --collect");
-  }
   for (const auto& d : opt.summaries) {
     if (!fs::is_directory(d)) {
       throw ConfigError(fmt::format("--summaries {}: no such folder", d.string()));
@@ -92,8 +89,14 @@ int run_sweep(const SweepOptions& opt) {
     return collect(plan, binary, opt.quiet, opt.summaries) == 0 ? kSweepOk : kSweepIncomplete;
   }
 
+  // A case not yet begun in OUT that a --summaries folder holds finished is not run again.
   std::vector<std::size_t> todo;  // positions in `mine`
+  std::size_t kept = 0;
   for (std::size_t k = 0; k < mine.size(); ++k) {
+    if (state[k] == CaseState::Fresh && kept_summary(opt.summaries, *mine[k])) {
+      ++kept;
+      continue;
+    }
     if (state[k] != CaseState::Done) todo.push_back(k);
   }
   const int cores = available_cores();
@@ -106,12 +109,13 @@ int run_sweep(const SweepOptions& opt) {
   const std::size_t n_total = plan.cases.size();
   if (!opt.quiet) {
     say(fmt::format(
-        "sweep {}: {} cases{}, {} already finished, {} to run, {} at once x {}, "
+        "sweep {}: {} cases{}, {} already finished{}, {} to run, {} at once x {}, "
         "output in {}",
         plan.sweep_file.string(), n_total,
         sharded ? fmt::format(" (shard {}/{}: {})", opt.shard_index, opt.shard_count, mine.size())
                 : "",
-        mine.size() - todo.size(), todo.size(), jobs,
+        mine.size() - todo.size(), kept ? fmt::format(" ({} in --summaries)", kept) : "",
+        todo.size(), jobs,
         plan.sets_threads ? std::string("run.threads from the sweep file")
                           : fmt::format("{} thread{}", threads, threads > 1 ? "s" : ""),
         plan.out.string()));
@@ -271,7 +275,7 @@ int run_sweep(const SweepOptions& opt) {
     return sweep_interrupted_code(stop_sig);
   }
   if (!sharded) {
-    collect(plan, binary, opt.quiet);
+    collect(plan, binary, opt.quiet, opt.summaries);
   } else if (!opt.quiet) {
     say(
         fmt::format("sweep: shard {}/{} finished; when every shard is done, `sedpack sweep {} "

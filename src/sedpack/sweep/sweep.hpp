@@ -29,9 +29,10 @@ struct SweepOptions {
   int jobs = 0;  ///< cases run at once; 0 = number of cores available to this process
   int shard_index = 0, shard_count = 1;  ///< run only the cases with index % count == index
   bool collect = false;  ///< no runs: merge every case's summary.json into the tables and figures
-  /// With collect: folders of finished cases kept elsewhere (e.g. summaries committed to git).
-  /// A case without OUT/<case>/summary.json takes DIR/<case>/summary.json from the first of
-  /// these that holds one; its config is checked against the case's as in OUT.
+  /// Folders of finished cases kept elsewhere (e.g. summaries committed to git). A case not
+  /// finished in OUT takes DIR/<case>/summary.json from the first of these that holds one (its
+  /// config checked against the case's as in OUT) for the tables; a case not begun in OUT
+  /// that one of them holds is not run.
   std::vector<std::filesystem::path> summaries;
   bool quiet = false;  ///< no progress lines (warnings and failures are still printed)
   /// Path of the sedpack executable, started once per case (`sedpack run ...`). Empty: this
