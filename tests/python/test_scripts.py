@@ -1,7 +1,9 @@
-"""The study scripts of scripts/ against exact expectations (run with the module's tests).
+"""The study scripts of scripts/ and the build's cmake/build_info.cmake against exact expectations.
 
 scripts/slp_table.py turns the sweeps' results_mean.csv files into the Phi_SLP table of
 docs/REPRODUCTION.md: its rows, their order and their numbers are checked here cell by cell.
+cmake/build_info.cmake writes the build identity of summary.json's "build": its commit and
+"modified" flag are checked against git in throwaway repositories.
 """
 
 import pathlib
@@ -9,6 +11,7 @@ import subprocess
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 TABLE = ROOT / "scripts" / "slp_table.py"
+BUILD_INFO = ROOT / "cmake" / "build_info.cmake"
 
 HEADER = ("n_seeds,packing_fraction_mean,packing_fraction_sem,contact_number_mean,"
           "contact_number_sem,chi_mean,chi_sem,s2_mean,s2_sem\n")
@@ -52,3 +55,78 @@ def test_slp_table_names_the_missing_column_and_file(tmp_path):
     assert "contact.friction" in r.stderr and str(f) in r.stderr
     r = table(str(tmp_path / "absent.csv"))
     assert r.returncode == 2 and "absent.csv" in r.stderr
+
+
+def build_info(src, out, flags="-O3 -DNDEBUG"):
+    r = subprocess.run(["cmake", f"-DSRC={src}", f"-DOUT={out}", "-DVERSION=9.8.7",
+                        "-DCOMPILER=GNU 12.2.0", "-DBUILD_TYPE=Release", f"-DFLAGS={flags}",
+                        "-P", str(BUILD_INFO)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return out.read_text()
+
+
+def git(repo, *args):
+    return subprocess.run(["git", "-C", str(repo), "-c", "user.name=t", "-c", "user.email=t@t",
+                           *args], capture_output=True, text=True, check=True).stdout.strip()
+
+
+def test_build_info_names_the_commit_and_whether_tracked_files_changed(tmp_path):
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    out = tmp_path / "build_info.cpp"
+    # Not a git work tree: no commit to name.
+    (repo / "a.txt").write_text("one\n")
+    text = build_info(repo, out)
+    assert '"unknown", false,' in text
+    assert '"9.8.7"' in text and '"GNU 12.2.0"' in text and '"-O3 -DNDEBUG"' in text
+
+    git(repo, "init", "-q")
+    git(repo, "add", "a.txt")
+    git(repo, "commit", "-q", "-m", "one")
+    head = git(repo, "rev-parse", "HEAD")
+    assert len(head) == 40
+    assert f'"{head}", false,' in build_info(repo, out)
+    # Unchanged inputs: the file is not rewritten (nothing recompiles).
+    stamp = out.stat().st_mtime_ns
+    build_info(repo, out)
+    assert out.stat().st_mtime_ns == stamp
+    # An untracked file (a build folder, a run's output) leaves the tree clean ...
+    (repo / "untracked.txt").write_text("x\n")
+    assert f'"{head}", false,' in build_info(repo, out)
+    # ... a change to a tracked file does not.
+    (repo / "a.txt").write_text("two\n")
+    assert f'"{head}", true,' in build_info(repo, out)
+    git(repo, "commit", "-q", "-am", "two")
+    second = git(repo, "rev-parse", "HEAD")
+    assert second != head
+    assert f'"{second}", false,' in build_info(repo, out)
+
+    # A tree inside another repository does not take that repository's commit.
+    inner = repo / "vendored"
+    inner.mkdir()
+    assert '"unknown", false,' in build_info(inner, out)
+
+
+def test_build_info_escapes_quotes_in_the_flags(tmp_path):
+    text = build_info(tmp_path, tmp_path / "b.cpp", flags='-DNAME="x" -I\\share')
+    assert '"-DNAME=\\"x\\" -I\\\\share"' in text
+
+
+def test_every_example_sweeps_output_folder_is_ignored_by_git():
+    # A sweep run from the source tree writes checkpoints into its `out` folder: they must never
+    # be committed (only the per-case summary.json files under docs/figures/ are).
+    import tomllib
+    top = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--show-toplevel"],
+                         capture_output=True, text=True)
+    if top.returncode != 0 or pathlib.Path(top.stdout.strip()).resolve() != ROOT:
+        import pytest
+        pytest.skip("the source tree is not a git work tree")
+    sweeps = sorted((ROOT / "examples" / "sweeps").glob("*.toml"))
+    assert sweeps
+    for f in sweeps:
+        out = tomllib.loads(f.read_text()).get("out")
+        if out is None:
+            continue
+        probe = f"{out}/case/checkpoint.bin"
+        r = subprocess.run(["git", "-C", str(ROOT), "check-ignore", "-q", probe])
+        assert r.returncode == 0, f"{f.name}: its output folder {out}/ is not in .gitignore"
