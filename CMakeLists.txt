@@ -52,13 +52,41 @@ find_package(ZLIB REQUIRED)
 file(GLOB_RECURSE SEDPACK_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/sedpack/*.cpp)
 add_library(sedpack_core STATIC ${SEDPACK_SOURCES})
 target_include_directories(sedpack_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
+
+# sedpack::build_info() (src/sedpack/io/build_info.hpp): the commit, compiler and flags of this
+# build, in every summary.json and in `sedpack --version`. Its source is rewritten at every build
+# by cmake/build_info.cmake, and only when the commit or the settings change.
+string(TOUPPER "${CMAKE_BUILD_TYPE}" SEDPACK_BUILD_TYPE_UPPER)
+set(SEDPACK_INFO_FLAGS "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${SEDPACK_BUILD_TYPE_UPPER}}")
+if(SEDPACK_NATIVE)
+  string(APPEND SEDPACK_INFO_FLAGS " -march=native")
+endif()
+if(SEDPACK_SANITIZE)
+  string(APPEND SEDPACK_INFO_FLAGS " -fsanitize=address,undefined")
+endif()
+set(SEDPACK_BUILD_INFO_CPP ${PROJECT_BINARY_DIR}/generated/build_info.cpp)
+set(SEDPACK_BUILD_INFO_ARGS -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${SEDPACK_BUILD_INFO_CPP}
+  -DVERSION=${PROJECT_VERSION}
+  "-DCOMPILER=${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+  -DBUILD_TYPE=${CMAKE_BUILD_TYPE} "-DFLAGS=${SEDPACK_INFO_FLAGS}")
+execute_process(COMMAND ${CMAKE_COMMAND} ${SEDPACK_BUILD_INFO_ARGS}
+  -P ${PROJECT_SOURCE_DIR}/cmake/build_info.cmake)
+add_custom_target(sedpack_build_info_source
+  COMMAND ${CMAKE_COMMAND} ${SEDPACK_BUILD_INFO_ARGS}
+    -P ${PROJECT_SOURCE_DIR}/cmake/build_info.cmake
+  BYPRODUCTS ${SEDPACK_BUILD_INFO_CPP}
+  COMMENT "Build identity (cmake/build_info.cmake)" VERBATIM)
+add_library(sedpack_build_info STATIC ${SEDPACK_BUILD_INFO_CPP})
+add_dependencies(sedpack_build_info sedpack_build_info_source)
+target_include_directories(sedpack_build_info PUBLIC ${PROJECT_SOURCE_DIR}/src)
+
 target_link_libraries(sedpack_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX fmt::fmt
-  nlohmann_json::nlohmann_json PkgConfig::TOMLPP PNG::PNG ZLIB::ZLIB)
+  nlohmann_json::nlohmann_json PkgConfig::TOMLPP PNG::PNG ZLIB::ZLIB sedpack_build_info)
 target_compile_definitions(sedpack_core PUBLIC EIGEN_NO_DEBUG)
 if(SEDPACK_BUILD_PYTHON)
   # The Python module links the library into a shared object. -fno-semantic-interposition keeps
   # the inlining of a non-PIC build (no function of the library is replaced at load time).
-  set_target_properties(sedpack_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  set_target_properties(sedpack_core sedpack_build_info PROPERTIES POSITION_INDEPENDENT_CODE ON)
   target_compile_options(sedpack_core PRIVATE -fno-semantic-interposition)
 endif()
 

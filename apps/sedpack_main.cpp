@@ -32,6 +32,7 @@
 #include "sedpack/engine/engine.hpp"
 #include "sedpack/engine/run.hpp"
 #include "sedpack/io/atomic_file.hpp"
+#include "sedpack/io/build_info.hpp"
 #include "sedpack/io/contacts_csv.hpp"
 #include "sedpack/io/input_error.hpp"
 #include "sedpack/io/lammps_data.hpp"
@@ -380,6 +381,8 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   app.require_subcommand(1);
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "No progress or summary lines");
+  app.set_version_flag("--version", build_line(build_info()),
+                       "Print the version, the source commit and the compiler of this build");
 
   std::string config, out = "out", resume, csv, analyze_out, render_config;
   std::vector<std::string> sets;

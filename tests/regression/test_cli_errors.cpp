@@ -8,6 +8,7 @@
 
 #include "cli_harness.hpp"
 #include "sedpack/config/config.hpp"
+#include "sedpack/io/build_info.hpp"
 
 namespace sedpack::regression {
 namespace {
@@ -71,6 +72,22 @@ TEST(CliErrors, KeysListsTheKeyTableAndNamesAnUnknownKey) {
   const Outcome help = sedpack(tmp, {"run", "--help"});
   EXPECT_EQ(help.code, 0);
   EXPECT_NE(help.out.find("fluid.viscosity"), std::string::npos) << help.out;
+}
+
+TEST(CliErrors, VersionNamesTheBuildsCommitAndCompiler) {
+  TempDir tmp;
+  const Outcome v = sedpack(tmp, {"--version"});
+  EXPECT_EQ(v.code, 0) << v.err;  // no subcommand needed
+  const sedpack::BuildInfo b = sedpack::build_info();
+  EXPECT_EQ(v.out, sedpack::build_line(b) + "\n");
+  // The commit is the source tree's (40 hex digits) or "unknown" outside a git work tree.
+  const std::string c(b.commit);
+  EXPECT_TRUE(c == "unknown" ||
+              (c.size() == 40 && c.find_first_not_of("0123456789abcdef") == std::string::npos))
+      << c;
+  EXPECT_NE(v.out.find(c.substr(0, 12)), std::string::npos) << v.out;
+  EXPECT_NE(v.out.find(std::string(b.compiler)), std::string::npos) << v.out;
+  EXPECT_FALSE(b.compiler.empty());
 }
 
 TEST(CliErrors, MissingConfigFileIsNamed) {

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "sedpack/config/config.hpp"
+#include "sedpack/io/build_info.hpp"
 #include "sedpack/sweep/sweep.hpp"
 
 namespace fs = std::filesystem;
@@ -439,6 +440,59 @@ TEST_F(Sweep, CollectTakesTheCasesOutLacksFromSummaryFolders) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("nowhere"), std::string::npos) << e.what();
   }
+  fs::remove_all(root);
+}
+
+TEST_F(Sweep, CollectWarnsWhenTheTableMixesBuilds) {
+  ASSERT_EQ(reference_rc_, kSweepOk);
+  const fs::path root = scratch("builds");
+  // Every case's summary names this build (the sedpack binary and this test share the build).
+  const BuildInfo b = build_info();
+  for (const auto& d : kDirs) {
+    const auto j = nlohmann::json::parse(slurp(ref_out() / d / "summary.json"));
+    ASSERT_TRUE(j.contains("build")) << d;
+    EXPECT_EQ(j["build"]["commit"].get<std::string>(), std::string(b.commit)) << d;
+    EXPECT_EQ(j["build"]["dirty"].get<bool>(), b.dirty) << d;
+    EXPECT_EQ(j["build"]["compiler"].get<std::string>(), std::string(b.compiler)) << d;
+    EXPECT_EQ(j["build"]["flags"].get<std::string>(), std::string(b.flags)) << d;
+    fs::create_directories(root / "kept" / d);
+    fs::copy_file(ref_out() / d / "summary.json", root / "kept" / d / "summary.json");
+  }
+  const auto edit = [&](const std::string& d, const auto& change) {
+    const fs::path p = root / "kept" / d / "summary.json";
+    nlohmann::json j = nlohmann::json::parse(slurp(p));
+    change(j);
+    spit(p, j.dump(2));
+  };
+  SweepOptions c = options(*sweep_, root / "out");
+  c.collect = true;
+  c.summaries = {root / "kept"};
+  const auto collect_stderr = [&] {
+    ::testing::internal::CaptureStderr();
+    const int rc = run_sweep(c);
+    const std::string err = ::testing::internal::GetCapturedStderr();
+    EXPECT_EQ(rc, kSweepOk) << err;
+    return err;
+  };
+  EXPECT_EQ(collect_stderr().find("mixes"), std::string::npos) << "one build";
+
+  // A summary written before summaries named their build does not count as another build.
+  edit(kDirs[0], [](nlohmann::json& j) { j.erase("build"); });
+  EXPECT_EQ(collect_stderr().find("mixes"), std::string::npos) << "one build and one unnamed";
+
+  // Another commit, and the same commit built with other flags: three builds, each named.
+  edit(kDirs[1], [](nlohmann::json& j) {
+    j["build"]["commit"] = "0123456789abcdef0123456789abcdef01234567";
+  });
+  edit(kDirs[2], [](nlohmann::json& j) { j["build"]["flags"] = "-O0"; });
+  const std::string err = collect_stderr();
+  EXPECT_NE(err.find("mixes 3 builds"), std::string::npos) << err;
+  EXPECT_NE(err.find("1 from 0123456789ab"), std::string::npos) << err;
+  EXPECT_NE(err.find("1 from " + build_label(b)), std::string::npos) << err;
+  EXPECT_NE(err.find("[-O0]"), std::string::npos) << err;
+  EXPECT_NE(err.find("1 more name no build"), std::string::npos) << err;
+  // The warning does not drop a case: the table holds all four.
+  EXPECT_EQ(read_csv(root / "out" / "results.csv").size(), 5u);
   fs::remove_all(root);
 }
 

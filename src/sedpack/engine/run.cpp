@@ -27,6 +27,7 @@
 #include "sedpack/engine/factory.hpp"
 #include "sedpack/engine/stages.hpp"
 #include "sedpack/io/atomic_file.hpp"
+#include "sedpack/io/build_info.hpp"
 #include "sedpack/io/contacts_csv.hpp"
 #include "sedpack/io/dir_lock.hpp"
 #include "sedpack/io/input_error.hpp"
@@ -519,6 +520,11 @@ class Driver {
     j["contact_time"] = ds_.contact_time;
     j["wall_seconds"] = r.wall_seconds;
     j["threads"] = omp_get_max_threads();
+    {
+      const BuildInfo b = build_info();
+      j["build"] = {{"version", b.version},   {"commit", b.commit},         {"dirty", b.dirty},
+                    {"compiler", b.compiler}, {"build_type", b.build_type}, {"flags", b.flags}};
+    }
     j["n_grains_total"] = r.n_grains;
     j["pair_list_builds"] = e_.pairs().builds;
     {

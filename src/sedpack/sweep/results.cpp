@@ -10,6 +10,7 @@
 
 #include "sedpack/config/config.hpp"
 #include "sedpack/io/atomic_file.hpp"
+#include "sedpack/io/build_info.hpp"
 #include "sedpack/io/process.hpp"
 #include "sedpack/io/scripts.hpp"
 #include "sedpack/sweep/internal.hpp"
@@ -128,6 +129,48 @@ std::optional<fs::path> kept_summary(const std::vector<fs::path>& summaries, con
   return std::nullopt;
 }
 
+namespace {
+
+/// The build a summary.json names (its "build", docs/FORMATS.md) as a build_label, or nullopt
+/// for a summary that names none (written before summaries carried it) or names it badly.
+std::optional<std::string> summary_build(const json& s) {
+  const auto b = s.find("build");
+  if (b == s.end() || !b->is_object()) return std::nullopt;
+  const auto text = [&](const char* key) -> std::string {
+    const auto v = b->find(key);
+    return v != b->end() && v->is_string() ? v->get<std::string>() : std::string("?");
+  };
+  const std::string commit = text("commit");
+  const std::string compiler = text("compiler");
+  const std::string flags = text("flags");
+  const auto d = b->find("dirty");
+  BuildInfo info;
+  info.commit = commit;
+  info.dirty = d != b->end() && d->is_boolean() && d->get<bool>();
+  info.compiler = compiler;
+  info.flags = flags;
+  return build_label(info);
+}
+
+/// The warning for a table whose cases come from more than one build, or "" when they do not:
+/// one chaotic trajectory differs from another build's in every digit, so a table should hold
+/// one build's cases (docs/SWEEP.md, "Results").
+std::string mixed_builds_warning(const std::map<std::string, std::size_t>& builds,
+                                 std::size_t unrecorded) {
+  if (builds.size() < 2) return {};
+  std::string parts;
+  for (const auto& [label, n] : builds) {
+    parts += fmt::format("{}{} from {}", parts.empty() ? "" : ", ", n, label);
+  }
+  return fmt::format(
+      "warning: the table mixes {} builds: {}{}; a chaotic run differs between builds, so "
+      "compare cases of one build",
+      builds.size(), parts,
+      unrecorded ? fmt::format(" ({} more name no build)", unrecorded) : std::string());
+}
+
+}  // namespace
+
 std::size_t collect(const SweepPlan& plan, const fs::path& binary, bool quiet,
                     const std::vector<fs::path>& summaries) {
   // Where each case's summary is, decided (and every folder taken from `summaries` checked)
@@ -154,6 +197,8 @@ std::size_t collect(const SweepPlan& plan, const fs::path& binary, bool quiet,
   ResultsTable table;
   table.key_columns = plan.keys;
   std::size_t missing = 0;
+  std::map<std::string, std::size_t> builds;  // build_label -> cases
+  std::size_t unrecorded = 0;                 // cases whose summary names no build
   for (std::size_t k = 0; k < plan.cases.size(); ++k) {
     const auto& c = plan.cases[k];
     std::string error;
@@ -163,12 +208,18 @@ std::size_t collect(const SweepPlan& plan, const fs::path& binary, bool quiet,
       ++missing;
       continue;
     }
+    if (const auto b = summary_build(*s)) {
+      ++builds[*b];
+    } else {
+      ++unrecorded;
+    }
     ResultsRow row;
     row.keys = c.values;
     row.case_dir = c.dir_name;
     for (const auto& f : sweep_figures()) row.figures.push_back(figure_of(*s, f));
     table.rows.push_back(std::move(row));
   }
+  if (const std::string w = mixed_builds_warning(builds, unrecorded); !w.empty()) say(w);
   write_results_csv(table, plan.out / "results.csv");
   write_results_mean_csv(mean_over_seeds(table), plan.out / "results_mean.csv");
   if (!quiet || missing) {
