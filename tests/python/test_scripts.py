@@ -130,3 +130,40 @@ def test_every_example_sweeps_output_folder_is_ignored_by_git():
         probe = f"{out}/case/checkpoint.bin"
         r = subprocess.run(["git", "-C", str(ROOT), "check-ignore", "-q", probe])
         assert r.returncode == 0, f"{f.name}: its output folder {out}/ is not in .gitignore"
+
+
+COMPARE = ROOT / "scripts" / "compare_summaries.py"
+
+
+def compare(a, b):
+    return subprocess.run(["/usr/bin/python3", str(COMPARE), str(a), str(b)],
+                          capture_output=True, text=True)
+
+
+def test_compare_summaries_ignores_wall_clock_and_build_and_nothing_else(tmp_path):
+    import json
+    ref = {"packing_fraction": 0.5653195659508646, "settled": True, "slab": [0.01, 0.02],
+           "chi": None, "wall_seconds": 66.1, "threads": 1,
+           "stages": {"fall": {"sim_time": 0.04, "wall_seconds": 1.5, "steps": 10}},
+           "build": {"commit": "a" * 40}, "config": {"run": {"seed": 1}}}
+    a = tmp_path / "a.json"
+    a.write_text(json.dumps(ref))
+    same = dict(ref, wall_seconds=70.2, build={"commit": "b" * 40},
+                stages={"fall": {"sim_time": 0.04, "wall_seconds": 9.9, "steps": 10}},
+                compaction_per_doubling=1e-9)
+    b = tmp_path / "b.json"
+    b.write_text(json.dumps(same))
+    r = compare(a, b)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "keys only in" in r.stdout and "compaction_per_doubling" in r.stdout
+    # One rounding step in Phi, a stage's steps, a config value, a missing key, a type change.
+    for change in ({"packing_fraction": 0.5653195659508647},
+                   {"stages": {"fall": {"sim_time": 0.04, "wall_seconds": 1.5, "steps": 11}}},
+                   {"config": {"run": {"seed": 2}}}, {"slab": [0.01]}, {"threads": 1.0},
+                   {"chi": 0.0}, {"settled": 1}):
+        b.write_text(json.dumps(dict(ref, **change)))
+        r = compare(a, b)
+        assert r.returncode == 1, (change, r.stdout)
+        assert "values differ" in r.stdout, change
+    b.write_text("{not json")
+    assert compare(a, b).returncode == 2
