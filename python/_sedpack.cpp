@@ -22,6 +22,7 @@
 #include "sedpack/engine/engine.hpp"
 #include "sedpack/engine/run.hpp"
 #include "sedpack/fluid/stokes.hpp"
+#include "sedpack/io/build_info.hpp"
 #include "sedpack/io/input_error.hpp"
 #include "sedpack/io/particles_csv.hpp"
 #include "sedpack/setup/initial_state.hpp"
@@ -182,6 +183,7 @@ py::object analyze(const std::string& csv_text, const std::string& name, const s
 PYBIND11_MODULE(_sedpack, m) {
   m.doc() = "sedpack's engine, config parser and analysis (use the package `sedpack`)";
   m.attr("__version__") = SEDPACK_VERSION;
+  m.attr("build") = from_json(build_info_json(build_info()));
   m.attr("build_binary") = SEDPACK_BUILD_BINARY;
   m.attr("install_binary") = SEDPACK_INSTALL_BINARY;
 

@@ -27,8 +27,10 @@ from . import _sedpack
 from ._sedpack import ConfigError, InputError, SetupError, SimulationError
 
 __version__ = _sedpack.__version__
+#: The build of the engine in this module, as summary.json's "build" (docs/FORMATS.md).
+build = dict(_sedpack.build)
 __all__ = ["Config", "Result", "Contacts", "run", "resume", "load", "analyze", "convert", "sweep",
-           "sweep_results", "config_keys", "config_key_docs", "ConfigError", "InputError", "SetupError",
+           "sweep_results", "build", "config_keys", "config_key_docs", "ConfigError", "InputError", "SetupError",
            "SimulationError", "SweepError", "plot"]
 
 

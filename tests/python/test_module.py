@@ -87,6 +87,10 @@ def test_run_in_process_equals_the_command_line_bit_for_bit(tiny, tmp_path):
     cli_summary = json.loads((tmp_path / "cli" / "summary.json").read_text())
     for k in ("packing_fraction", "contact_number", "chi", "s2", "steps", "sim_time"):
         assert res.summary[k] == cli_summary[k], k
+    # The module's engine is the command line's build, and each summary names it.
+    assert res.summary["build"] == cli_summary["build"] == sedpack.build
+    assert set(sedpack.build) == {"version", "commit", "dirty", "compiler", "build_type", "flags"}
+    assert sedpack.build["version"] == sedpack.__version__
     # One progress call per series.csv row after the first (which is written before any step).
     assert len(rows) == len(res.series) - 1
     assert rows[-1]["mobile"] == 25 and rows[-1]["steps"] <= 40000

@@ -331,7 +331,7 @@ TEST_F(Formats, EverySummaryKeyIsDocumentedAndEveryDocumentedKeyIsWritten) {
 }
 
 TEST_F(Formats, TheNestedObjectsOfSummaryJsonHaveTheDocumentedKeys) {
-  // The tables after the first in the summary.json section: histograms, a stage, fluid,
+  // The tables after the first in the summary.json section: histograms, build, a stage, fluid,
   // structure.
   const auto b = read_json(run_b() / "summary.json");
   expect_same(doc_.names("summary.json", 1), json_keys(b["histograms"]), "summary.json histograms",
@@ -339,7 +339,8 @@ TEST_F(Formats, TheNestedObjectsOfSummaryJsonHaveTheDocumentedKeys) {
   for (const auto& [name, h] : b["histograms"].items()) {
     expect_same({"counts", "edges"}, json_keys(h), "summary.json histograms." + name, false);
   }
-  const Names stage_keys = doc_.names("summary.json", 2);
+  expect_same(doc_.names("summary.json", 2), json_keys(b["build"]), "summary.json build", false);
+  const Names stage_keys = doc_.names("summary.json", 3);
   for (const char* stage : {"fall", "arrival", "consolidation", "settle_wait"}) {
     ASSERT_TRUE(b["stages"].contains(stage)) << "no stage " << stage;
   }
@@ -347,8 +348,8 @@ TEST_F(Formats, TheNestedObjectsOfSummaryJsonHaveTheDocumentedKeys) {
   for (const auto& [name, st] : b["stages"].items()) {
     expect_same(stage_keys, json_keys(st), "summary.json stages." + name, false);
   }
-  expect_same(doc_.names("summary.json", 3), json_keys(b["fluid"]), "summary.json fluid", false);
-  expect_same(doc_.names("summary.json", 4), json_keys(b["structure"]), "summary.json structure",
+  expect_same(doc_.names("summary.json", 4), json_keys(b["fluid"]), "summary.json fluid", false);
+  expect_same(doc_.names("summary.json", 5), json_keys(b["structure"]), "summary.json structure",
               false);
 }
 

@@ -520,11 +520,7 @@ class Driver {
     j["contact_time"] = ds_.contact_time;
     j["wall_seconds"] = r.wall_seconds;
     j["threads"] = omp_get_max_threads();
-    {
-      const BuildInfo b = build_info();
-      j["build"] = {{"version", b.version},   {"commit", b.commit},         {"dirty", b.dirty},
-                    {"compiler", b.compiler}, {"build_type", b.build_type}, {"flags", b.flags}};
-    }
+    j["build"] = build_info_json(build_info());
     j["n_grains_total"] = r.n_grains;
     j["pair_list_builds"] = e_.pairs().builds;
     {

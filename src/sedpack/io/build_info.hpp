@@ -2,6 +2,7 @@
 // chaotic run changes with any rounding change, so a study names the build of every case.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
 
@@ -18,6 +19,10 @@ struct BuildInfo {
 
 /// The build of this binary; its source is written by cmake/build_info.cmake at every build.
 [[nodiscard]] BuildInfo build_info();
+
+/// The object summary.json's "build" holds: {"version", "commit", "dirty", "compiler",
+/// "build_type", "flags"} (docs/FORMATS.md); also the Python module's `sedpack.build`.
+[[nodiscard]] nlohmann::json build_info_json(const BuildInfo& b);
 
 /// One line for `sedpack --version`: "sedpack 0.1.0 (commit 1a2b3c4d5e6f[, modified]; GNU 12.2.0,
 /// Release)"; the commit is shortened to 12 digits.
