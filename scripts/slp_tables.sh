@@ -8,14 +8,31 @@
 # made in a temporary folder first; DEST's folders and table are replaced only when all of it
 # succeeded. With the default DEST the table is also copied into docs/REPRODUCTION.md, between
 # its lines `<!-- slp table: ... -->` and `<!-- end of slp table -->`.
+#
+# With --check nothing is written: the tables are made in a temporary folder and compared with
+# the committed ones (docs/figures/slp/table.md, each preset's results.csv and results_mean.csv,
+# and the table in docs/REPRODUCTION.md; the PNG figures are not compared, their bytes depend on
+# matplotlib's version). Exit 1 names every file that differs: summaries were committed or
+# changed without remaking the tables, or a table was edited by hand.
 #   bash scripts/slp_tables.sh [DEST]          (needs build/bin/sedpack; Debian's /usr/bin/python3)
+#   bash scripts/slp_tables.sh --check
+# SEDPACK=PATH names another sedpack binary (the collect step only reads the summaries).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+check=0
+if [ "${1:-}" = "--check" ]; then
+  check=1
+  shift
+fi
 dest="${1:-$root/docs/figures/slp}"
-sedpack="$root/build/bin/sedpack"
+sedpack="${SEDPACK:-$root/build/bin/sedpack}"
 [ -x "$sedpack" ] || { echo "slp_tables.sh: no $sedpack (bash scripts/build.sh)" >&2; exit 2; }
-mkdir -p "$dest"
-tmp="$(mktemp -d "$dest/.slp_tables.XXXXXX")"  # in DEST: the final moves are renames
+if [ "$check" = 1 ]; then
+  tmp="$(mktemp -d)"
+else
+  mkdir -p "$dest"
+  tmp="$(mktemp -d "$dest/.slp_tables.XXXXXX")"  # in DEST: the final moves are renames
+fi
 trap 'rm -rf "$tmp"' EXIT
 kept=(--summaries "$root/docs/figures/slp/cases" --summaries "$root/docs/figures/slp_bed_54/cases")
 names=(mu1000 mu0 mu10000)
@@ -23,15 +40,23 @@ tables=()
 for preset in slp:mu1000 slp_mu0:mu0 slp_mu10000:mu10000; do
   file="${preset%%:*}" name="${preset##*:}"
   rc=0
-  "$sedpack" sweep "$root/examples/sweeps/$file.toml" --collect --out "$tmp/run/$name" \
-    "${kept[@]}" || rc=$?
+  if [ "$check" = 1 ]; then
+    "$sedpack" sweep "$root/examples/sweeps/$file.toml" --collect --out "$tmp/run/$name" \
+      "${kept[@]}" > "$tmp/collect_$name.log" 2>&1 || rc=$?
+  else
+    "$sedpack" sweep "$root/examples/sweeps/$file.toml" --collect --out "$tmp/run/$name" \
+      "${kept[@]}" || rc=$?
+  fi
   # 4: some cases have no summary yet (a study in progress); anything else is an error.
-  [ "$rc" = 0 ] || [ "$rc" = 4 ] || exit "$rc"
+  if [ "$rc" != 0 ] && [ "$rc" != 4 ]; then
+    [ "$check" = 0 ] || cat "$tmp/collect_$name.log" >&2
+    exit "$rc"
+  fi
   mkdir -p "$tmp/new/$name"
   cp "$tmp/run/$name/results.csv" "$tmp/run/$name/results_mean.csv" "$tmp/new/$name/"
   if [ "$(wc -l < "$tmp/run/$name/results.csv")" -gt 1 ]; then
     tables+=("$tmp/new/$name/results_mean.csv:mu=${name#mu}")
-    if [ "$name" = mu1000 ]; then
+    if [ "$name" = mu1000 ] && [ "$check" = 0 ]; then
       /usr/bin/python3 "$root/scripts/plot_sweep.py" "$tmp/run/$name" --y packing_fraction \
         --x fluid.viscosity --curves particles.aspect_ratio --logx "${kept[@]}" > /dev/null
     fi
@@ -42,6 +67,30 @@ for preset in slp:mu1000 slp_mu0:mu0 slp_mu10000:mu10000; do
 done
 if [ "${#tables[@]}" -gt 0 ]; then
   /usr/bin/python3 "$root/scripts/slp_table.py" "${tables[@]}" > "$tmp/new/table.md"
+fi
+if [ "$check" = 1 ]; then
+  # Compare with the committed tables; the table in docs/REPRODUCTION.md is the block between
+  # its marker lines.
+  stale=()
+  for name in "${names[@]}"; do
+    for f in results.csv results_mean.csv; do
+      cmp -s "$tmp/new/$name/$f" "$dest/$name/$f" || stale+=("$dest/$name/$f")
+    done
+  done
+  if [ -e "$tmp/new/table.md" ]; then
+    cmp -s "$tmp/new/table.md" "$dest/table.md" || stale+=("$dest/table.md")
+    doc="$root/docs/REPRODUCTION.md"
+    sed -n '/^<!-- slp table:/,/^<!-- end of slp table/p' "$doc" | sed '1d;$d' > "$tmp/doc_table.md"
+    cmp -s "$tmp/new/table.md" "$tmp/doc_table.md" || stale+=("$doc (its slp table)")
+  fi
+  if [ "${#stale[@]}" -gt 0 ]; then
+    for f in "${stale[@]}"; do
+      echo "slp_tables.sh: $f is not what the committed summaries give (bash scripts/slp_tables.sh remakes it)" >&2
+    done
+    exit 1
+  fi
+  echo "slp_tables.sh: the committed tables are those of the committed summaries"
+  exit 0
 fi
 for name in "${names[@]}"; do
   rm -rf "${dest:?}/$name"

@@ -8,6 +8,8 @@ include(GoogleTest)
 #   long        longer physics runs: `ctest -L long`           (NOT in the default run)
 #   cluster     a real single-node Slurm drives the shipped job-array script (tests/cluster;
 #               `ctest -L cluster`, run by scripts/test.sh after the default run; docs/CLUSTER.md)
+#   python      pytest of scripts/ and of the Python module            (default run)
+#   docs        committed study tables against their summaries          (default run)
 function(sedpack_test_folder folder label)
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
   if(NOT srcs)
@@ -54,6 +56,13 @@ if(EXISTS /usr/bin/python3)
     COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
             ${CMAKE_CURRENT_SOURCE_DIR}/python/test_scripts.py)
   set_tests_properties(python.scripts PROPERTIES LABELS python TIMEOUT 120)
+  # The Phi_SLP study's committed tables (docs/figures/slp/ and the table in docs/REPRODUCTION.md)
+  # are those that `sweep --collect` makes from its committed per-case summaries: fails when a
+  # summary is committed without remaking the tables, or a table is edited by hand.
+  add_test(NAME docs.slp_tables_match_the_committed_summaries
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/slp_tables.sh --check)
+  set_tests_properties(docs.slp_tables_match_the_committed_summaries PROPERTIES LABELS docs
+    TIMEOUT 120 ENVIRONMENT "SEDPACK=$<TARGET_FILE:sedpack>;MPLBACKEND=Agg")
 endif()
 
 # The Python module (python/, docs/PYTHON.md) against the binary it wraps: pytest with Debian's
