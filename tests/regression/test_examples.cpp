@@ -75,13 +75,15 @@ TEST(Examples, StudyPresetsShareTheirFolderAndHoldTheBedHeightCases) {
 TEST(Examples, TheCutStudyPresetsAreCasesOfTheFullStudy) {
   // slp_cut*.toml are the study's cuts (docs/REPRODUCTION.md): every case must be a case of the
   // full study with the same folder name and the same resolved config, so that the full study
-  // reuses it, and together they hold 40 + 30 + 20 cases, none twice.
+  // reuses it, and together they hold 40 + 30 + 20 + 8 cases, none twice.
   const auto plan = [](const char* name) { return load_sweep(kExamples / "sweeps" / name); };
-  const SweepPlan mu1000 = plan("slp.toml"), mu0 = plan("slp_mu0.toml");
+  const SweepPlan mu1000 = plan("slp.toml"), mu0 = plan("slp_mu0.toml"),
+                  mu10000 = plan("slp_mu10000.toml");
   std::set<std::string> names;
   for (const auto& [name, full, count] :
        {std::tuple{"slp_cut.toml", &mu1000, 40U}, std::tuple{"slp_cut_seeds34.toml", &mu1000, 30U},
-        std::tuple{"slp_cut_mu0.toml", &mu0, 20U}}) {
+        std::tuple{"slp_cut_mu0.toml", &mu0, 20U},
+        std::tuple{"slp_cut_mu10000.toml", &mu10000, 8U}}) {
     const SweepPlan cut = plan(name);
     EXPECT_EQ(cut.out, full->out) << name;
     EXPECT_EQ(cut.cases.size(), count) << name;
