@@ -2,7 +2,8 @@
 # The Phi_SLP study's tables and figures from its committed per-case summaries
 # (docs/REPRODUCTION.md, "The Phi_SLP study"): the three presets (mu = 1000, 0, 10000) collected
 # with `sedpack sweep --collect --summaries`, the eta-convergence figure (Phi against eta, one
-# curve per alpha), and the Markdown table (scripts/slp_table.py) in DEST/table.md. Writes, into
+# curve per alpha), Phi, Z and chi against the Stokes number (scripts/plot_stokes_number.py; mu = 1000),
+# and the Markdown table (scripts/slp_table.py) in DEST/table.md. Writes, into
 # DEST (default docs/figures/slp), mu1000/, mu0/ and mu10000/ with each preset's results.csv,
 # results_mean.csv and PNG figures (none for a preset with no finished case yet). Everything is
 # made in a temporary folder first; DEST's folders and table are replaced only when all of it
@@ -59,6 +60,9 @@ for preset in slp:mu1000 slp_mu0:mu0 slp_mu10000:mu10000; do
     if [ "$name" = mu1000 ] && [ "$check" = 0 ]; then
       /usr/bin/python3 "$root/scripts/plot_sweep.py" "$tmp/run/$name" --y packing_fraction \
         --x fluid.viscosity --curves particles.aspect_ratio --logx "${kept[@]}" > /dev/null
+      # Phi, Z and chi against the Stokes number of the settling, per alpha, from the same cases.
+      /usr/bin/python3 "$root/scripts/plot_stokes_number.py" "$tmp/run/$name/phi_vs_stokes.png" \
+        --bed "5.4 cm" "$root/docs/figures/slp/cases" "$root/docs/figures/slp_bed_54/cases" > /dev/null
     fi
     for png in "$tmp/run/$name/"*.png; do
       if [ -e "$png" ]; then cp "$png" "$tmp/new/$name/"; fi
